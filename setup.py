@@ -1,0 +1,36 @@
+"""ament_python package tactile_arm: installs like any ROS 2 Python package."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'tactile_arm'
+
+# One executable per node (the ament layout puts them in lib/tactile_arm).
+NODE_EXECUTABLES = {
+    'arm_driver': 'tactile_arm.nodes.arm_driver:main',
+}
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.yaml')),
+        ('share/' + package_name + '/models', glob('models/*.xml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='tactile_arm developers',
+    maintainer_email='tactile-arm@example.org',
+    description='Simulated whole-body tactile robot arm with a touch safety loop.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [f'{name} = {target}' for name, target in NODE_EXECUTABLES.items()]
+        + ['tactile-arm = tactile_arm.cli.main:main'],
+    },
+)

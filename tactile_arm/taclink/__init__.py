@@ -1,0 +1,1 @@
+"""TacLink: the soft, barrel-shaped, vision-based tactile link (paper 001)."""
