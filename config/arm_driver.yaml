@@ -1,0 +1,22 @@
+# arm_driver parameters. Ranges and descriptions: tactile_arm/sim/driver_config.py
+# (`tactile-arm params arm_driver` lists them); a bad value is refused with the reason.
+arm_driver:
+  ros__parameters:
+    scenario: ur5e_taclink          # ur5e_taclink | whole_arm_4dof
+    link: soft                      # soft (TacLink) | stiff (acrylic pipe + silicone pad)
+    physics_rate_hz: 1000.0         # [100, 5000]
+    mode: realtime                  # realtime | lockstep
+    real_time_factor: 1.0           # [0.01, 10]
+    lockstep_steps_per_command: 2   # [1, 100]
+    lockstep_timeout_s: 1.0         # [0.001, 60] wall seconds
+    command_timeout_s: 0.05         # [0.001, 1] stale commands -> hold zero velocity
+    velocity_lag_s: 0.01            # [0, 0.5] first-order tracking lag
+    command_delay_s: 0.002          # [0, 0.1] transport delay
+    acceleration_scale: 1.0         # [0.01, 10] on the joint acceleration limits
+    protective_stop: true
+    max_contact_force_N: 100.0      # [0.1, 1000]
+    max_servo_torque_scale: 1.0     # [0.01, 1] of each joint's torque limit
+    joint_state_divisor: 1          # [1, 100]
+    sensor_rate_hz: 500.0           # [1, 5000] patch contacts, ground truth
+    skin_nodes_rate_hz: 100.0       # [1, 1000] TacLink node positions
+    diagnostics_period_s: 1.0       # [0.1, 10]

@@ -1,0 +1,21 @@
+"""Process environment for the CLI and the processes it starts."""
+
+import os
+import sys
+from pathlib import Path
+
+
+def ensure_ament_prefix() -> None:
+    """Put this interpreter's prefix (the venv) on AMENT_PREFIX_PATH if tactile_arm is
+    installed there, so ament_index finds the package as on a sourced ROS 2 install."""
+    prefix = Path(sys.prefix)
+    marker = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / 'tactile_arm'
+    parts = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    if marker.is_file() and str(prefix) not in parts:
+        os.environ['AMENT_PREFIX_PATH'] = os.pathsep.join([str(prefix)] + parts)
+
+
+def child_env() -> dict:
+    env = dict(os.environ)
+    env.setdefault('PYTHONUNBUFFERED', '1')
+    return env

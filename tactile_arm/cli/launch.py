@@ -1,0 +1,258 @@
+"""tactile-arm launch: start a scenario's nodes as separate processes (a ROS 2 launch subset).
+
+Reads ``launch/<scenario>.launch.yaml`` in ROS 2's YAML launch format, so the same file works
+with ``ros2 launch tactile_arm <scenario>.launch.yaml`` on a full install. Supported: ``arg``
+(name, default), ``node`` (pkg, exec, name, namespace, param: [{from: file} | {name, value}],
+args, ros_args), and the substitutions ``$(find-pkg-share pkg)`` and ``$(var name)``.
+"""
+
+import os
+import re
+import selectors
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import yaml
+
+from tactile_arm.cli.env import child_env
+from tactile_arm.resources import launch_path, share_dir
+
+COLOURS = ('\033[36m', '\033[33m', '\033[35m', '\033[32m', '\033[34m', '\033[91m', '\033[96m')
+RESET = '\033[0m'
+STOP_GRACE_S = 5.0
+
+
+class LaunchError(ValueError):
+    """A launch file or argument that cannot be used; the message says why."""
+
+
+@dataclass
+class NodeAction:
+    name: str
+    executable: str
+    package: str = 'tactile_arm'
+    namespace: str = ''
+    params_files: List[str] = field(default_factory=list)
+    params: List[Tuple[str, str]] = field(default_factory=list)
+    args: List[str] = field(default_factory=list)
+    ros_args: List[str] = field(default_factory=list)
+
+    def command(self, exe_dir: Path) -> List[str]:
+        cmd = [str(exe_dir / self.executable)] + self.args + ['--ros-args', '-r',
+                                                              f'__node:={self.name}']
+        if self.namespace:
+            cmd += ['-r', f'__ns:={self.namespace}']
+        for f in self.params_files:
+            cmd += ['--params-file', f]
+        for k, v in self.params:
+            cmd += ['-p', f'{k}:={v}']
+        return cmd + self.ros_args
+
+
+_SUBST = re.compile(r'\$\((find-pkg-share|var)\s+([^)\s]+)\)')
+
+
+def substitute(text: str, variables: Dict[str, str]) -> str:
+    def repl(m: re.Match) -> str:
+        kind, arg = m.group(1), m.group(2)
+        if kind == 'find-pkg-share':
+            if arg != 'tactile_arm':
+                raise LaunchError(f'$(find-pkg-share {arg}): only tactile_arm is known here')
+            return str(share_dir())
+        if arg not in variables:
+            raise LaunchError(f'$(var {arg}): no such launch argument')
+        return variables[arg]
+    return _SUBST.sub(repl, str(text))
+
+
+def _scalar(value) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    return str(value)
+
+
+def parse_launch(path: Path, launch_args: Dict[str, str]) -> List[NodeAction]:
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise LaunchError(f'{path}: not valid YAML: {exc}') from None
+    if not isinstance(doc, dict) or not isinstance(doc.get('launch'), list):
+        raise LaunchError(f'{path}: expected a mapping with a "launch" list')
+    variables: Dict[str, str] = {}
+    declared = set()
+    nodes: List[NodeAction] = []
+    for entry in doc['launch']:
+        if not isinstance(entry, dict) or len(entry) != 1:
+            raise LaunchError(f'{path}: each launch entry must be one action, got {entry!r}')
+        kind, body = next(iter(entry.items()))
+        if kind == 'arg':
+            name = body['name']
+            declared.add(name)
+            if name in launch_args:
+                variables[name] = launch_args[name]
+            elif 'default' in body:
+                variables[name] = substitute(_scalar(body['default']), variables)
+            else:
+                raise LaunchError(f'launch argument {name!r} is required ({name}:=value)')
+        elif kind == 'node':
+            action = NodeAction(name=substitute(body.get('name', body['exec']), variables),
+                                executable=substitute(body['exec'], variables),
+                                package=body.get('pkg', 'tactile_arm'),
+                                namespace=substitute(body.get('namespace', ''), variables))
+            if action.package != 'tactile_arm':
+                raise LaunchError(f'node {action.name}: package {action.package} is not known')
+            for p in body.get('param', []) or []:
+                if 'from' in p:
+                    action.params_files.append(substitute(p['from'], variables))
+                else:
+                    action.params.append((p['name'], substitute(_scalar(p['value']),
+                                                                variables)))
+            action.args = substitute(body.get('args', ''), variables).split()
+            action.ros_args = substitute(body.get('ros_args', ''), variables).split()
+            nodes.append(action)
+        else:
+            raise LaunchError(f'{path}: unsupported launch action {kind!r}')
+    unknown = set(launch_args) - declared
+    if unknown:
+        raise LaunchError(f'unknown launch arguments: {", ".join(sorted(unknown))}; '
+                          f'declared: {", ".join(sorted(declared)) or "none"}')
+    return nodes
+
+
+def apply_overrides(nodes: Sequence[NodeAction], sets: Sequence[str]) -> None:
+    by_name = {n.name: n for n in nodes}
+    for item in sets:
+        key, sep, value = item.partition('=')
+        node, dot, param = key.partition('.')
+        if not sep or not dot or not param:
+            raise LaunchError(f'--set {item!r}: expected NODE.PARAM=VALUE')
+        if node not in by_name:
+            raise LaunchError(f'--set {item!r}: no node {node!r} in this launch; nodes: '
+                              f'{", ".join(by_name)}')
+        by_name[node].params.append((param, value))
+
+
+class ProcessGroup:
+    """The launched processes: start, prefix their output, stop them all."""
+
+    def __init__(self, colour: bool) -> None:
+        self.colour = colour
+        self.procs: Dict[str, subprocess.Popen] = {}
+        self.prefix: Dict[str, str] = {}
+        self.selector = selectors.DefaultSelector()
+
+    def start(self, name: str, cmd: List[str], env: Dict[str, str]) -> None:
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                env=env, start_new_session=True)
+        self.procs[name] = proc
+        c = COLOURS[(len(self.procs) - 1) % len(COLOURS)]
+        self.prefix[name] = f'{c}[{name}]{RESET} ' if self.colour else f'[{name}] '
+        os.set_blocking(proc.stdout.fileno(), False)
+        self.selector.register(proc.stdout, selectors.EVENT_READ, name)
+
+    def pump(self, timeout: float) -> None:
+        for key, _ in self.selector.select(timeout):
+            name = key.data
+            try:
+                chunk = key.fileobj.read()
+            except (BlockingIOError, ValueError):
+                continue
+            if not chunk:
+                self.selector.unregister(key.fileobj)
+                continue
+            text = chunk.decode(errors='replace')
+            for line in text.splitlines():
+                sys.stdout.write(self.prefix[name] + line + '\n')
+            sys.stdout.flush()
+
+    def first_exit(self) -> Optional[Tuple[str, int]]:
+        for name, proc in self.procs.items():
+            code = proc.poll()
+            if code is not None:
+                return name, code
+        return None
+
+    def stop(self) -> Dict[str, int]:
+        """SIGINT to all, then SIGTERM, then SIGKILL for the stubborn; returns exit codes."""
+        for sig, grace in ((signal.SIGINT, STOP_GRACE_S), (signal.SIGTERM, 2.0),
+                           (signal.SIGKILL, 2.0)):
+            alive = [p for p in self.procs.values() if p.poll() is None]
+            if not alive:
+                break
+            for p in alive:
+                try:
+                    os.killpg(p.pid, sig)
+                except ProcessLookupError:
+                    pass
+            end = time.monotonic() + grace
+            while time.monotonic() < end and any(p.poll() is None for p in alive):
+                self.pump(0.05)
+        self.pump(0.0)
+        return {name: p.wait() for name, p in self.procs.items()}
+
+
+def launch_main(args) -> int:
+    try:
+        launch_args = {}
+        for item in args.launch_args:
+            k, sep, v = item.partition(':=')
+            if not sep:
+                raise LaunchError(f'launch argument {item!r}: expected name:=value')
+            launch_args[k] = v
+        path = launch_path(args.scenario)
+        nodes = parse_launch(path, launch_args)
+        apply_overrides(nodes, args.set)
+        from tactile_arm.resources import prefix_dir
+        exe_dir = prefix_dir() / 'lib' / 'tactile_arm'
+        for n in nodes:
+            if not (exe_dir / n.executable).exists():
+                raise LaunchError(f'node {n.name}: no executable {n.executable} in {exe_dir}')
+    except (LaunchError, FileNotFoundError, KeyError) as exc:
+        print(f'tactile-arm launch: {exc}', file=sys.stderr)
+        return 2
+    if args.dry_run:
+        for n in nodes:
+            print(' '.join(n.command(exe_dir)))
+        return 0
+    colour = args.color == 'always' or (args.color == 'auto' and sys.stdout.isatty())
+    group = ProcessGroup(colour)
+    stop_requested = []
+
+    def on_signal(signum, _frame) -> None:
+        stop_requested.append(signum)
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    env = child_env()
+    try:
+        for n in nodes:
+            group.start(n.name, n.command(exe_dir), env)
+        print(f'[launch] {args.scenario}: started {", ".join(group.procs)}', flush=True)
+        died: Optional[Tuple[str, int]] = None
+        while not stop_requested:
+            group.pump(0.1)
+            died = group.first_exit()
+            if died:
+                break
+        codes = group.stop()
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    if died is not None:
+        name, code = died
+        if code != 0:
+            print(f'[launch] node {name} died with exit code {code}; stopped the others',
+                  file=sys.stderr, flush=True)
+            return 1
+        print(f'[launch] node {name} finished; stopped the others', flush=True)
+        return 0
+    bad = {n: c for n, c in codes.items() if c not in (0, -signal.SIGINT, -signal.SIGTERM)}
+    print(f'[launch] stopped {", ".join(codes)}', flush=True)
+    if bad:
+        print(f'[launch] unclean exit: {bad}', file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,313 @@
+"""arm_driver: the MuJoCo world as a ROS 2 node (a thin adapter over tactile_arm.sim.world).
+
+Publishes /clock, /joint_states, the raw physical quantities the sensor nodes transduce and the
+ground truth; runs the UR-like joint velocity loop on /joint_velocity_controller/commands; a
+protective stop latches on excessive force or torque (reset: ~/reset_protective_stop).
+
+Modes: ``realtime`` paces physics by the wall clock; ``lockstep`` advances
+``lockstep_steps_per_command`` steps per command received (or after ``lockstep_timeout_s`` wall
+seconds without one), so two runs with the same inputs are bit-identical.
+"""
+
+import math
+import os
+import sys
+import time
+from typing import Any, Dict, Optional
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped, WrenchStamped
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState, PointCloud2  # noqa: F401
+from std_msgs.msg import Bool, Float64MultiArray
+from std_srvs.srv import Trigger
+
+from tactile_arm.ros import diagnostics as diag
+from tactile_arm.ros.conversions import joint_state, point_cloud, to_time
+from tactile_arm.ros.node_main import run_node
+from tactile_arm.ros.parameters import declare
+from tactile_arm.ros.qos import COMMAND, LATCHED, STREAM
+from tactile_arm.sim.driver_config import ARM_DRIVER_PARAMS, world_config
+from tactile_arm.sim.velocity_loop import ProtectiveStopConfig
+from tactile_arm.sim.world import ArmWorld
+
+COMMAND_TOPIC = '/joint_velocity_controller/commands'
+MAX_CATCH_UP_STEPS = 50       # realtime: more steps due than this in one tick is an overrun
+WARN_THROTTLE_S = 1.0
+
+
+class ArmDriver(Node):
+    """MuJoCo arm, skins, fixture and probe behind the topic contract."""
+
+    def __init__(self) -> None:
+        super().__init__('arm_driver')
+        self.params = declare(self, ARM_DRIVER_PARAMS, on_change=self.parameters_changed)
+        self.world = ArmWorld(world_config(self.params))
+        spec = self.world.spec
+        self.counts = diag.Counts()
+        self.joint_names = list(spec.joints)
+        rate = self.params['physics_rate_hz']
+        self.dt = 1.0 / rate
+        self.sensor_every = max(1, round(rate / self.params['sensor_rate_hz']))
+        self.nodes_every = max(1, round(rate / self.params['skin_nodes_rate_hz']))
+        self.steps = 0
+
+        self.clock_pub = self.create_publisher(Clock, '/clock', STREAM)
+        self.joint_state_pub = self.create_publisher(JointState, '/joint_states', STREAM)
+        self.gauge_pub = self.create_publisher(WrenchStamped, '/ground_truth/gauge_wrench',
+                                               STREAM)
+        self.contact_wrench_pub = self.create_publisher(
+            WrenchStamped, '/ground_truth/contact_wrench', STREAM)
+        self.contact_point_pub = self.create_publisher(
+            PointStamped, '/ground_truth/contact_point', STREAM)
+        self.patch_pubs = {p: self.create_publisher(PointCloud2, f'/sim/skin/{p}/contacts', STREAM)
+                           for p in spec.patches}
+        self.nodes_pub = (self.create_publisher(PointCloud2, '/sim/taclink/nodes', STREAM)
+                          if len(self.world.skin_body_ids) else None)
+        self.probe_pub = (self.create_publisher(PointStamped, '/ground_truth/probe_position',
+                                                STREAM) if spec.probe_joints else None)
+        self.stop_pub = self.create_publisher(Bool, '~/protective_stop', LATCHED)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+
+        self.command_sub = self.create_subscription(
+            Float64MultiArray, COMMAND_TOPIC, self.command_callback, COMMAND)
+        if spec.probe_joints:
+            self.probe_sub = self.create_subscription(
+                PointStamped, '/probe/target', self.probe_target_callback, COMMAND)
+        self.reset_stop_srv = self.create_service(
+            Trigger, '~/reset_protective_stop', self.reset_protective_stop_callback)
+        self.reset_world_srv = self.create_service(
+            Trigger, '~/reset_world', self.reset_world_callback)
+
+        self.lockstep = self.params['mode'] == 'lockstep'
+        self._stop_reported: Optional[bool] = None
+        self._wall_anchor = time.monotonic()
+        self._sim_anchor = self.world.time
+        self._diag_wall = time.monotonic()
+        self._diag_sim = self.world.time
+        self._diag_cpu = _cpu_seconds()
+        self.overruns = 0
+        self._last_command_wall = time.monotonic()
+        self.publish_state()
+        self.publish_stop_state()
+        if self.lockstep:
+            self.timer = self.create_timer(0.01, self.lockstep_timeout_callback)
+        else:
+            self.timer = self.create_timer(min(self.dt, 0.001), self.realtime_callback)
+        self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
+                                            self.diagnostics_callback)
+        self.get_logger().info(
+            f'scenario {spec.name} ({self.world.model_name}), {rate:g} Hz physics, '
+            f'{self.params["mode"]} mode, joints: {", ".join(self.joint_names)}')
+
+    # --- parameters --------------------------------------------------------------------------
+    def parameters_changed(self, changed: Dict[str, Any]) -> None:
+        keys = {'protective_stop', 'max_contact_force_N', 'max_servo_torque_scale'}
+        if keys & changed.keys():
+            p = self.params
+            self.world.protective_stop.config = ProtectiveStopConfig(
+                enabled=p['protective_stop'], max_contact_force_N=p['max_contact_force_N'],
+                max_joint_torque_Nm=tuple(p['max_servo_torque_scale'] * t
+                                          for t in self.world.spec.servo_torque_limit))
+        if 'real_time_factor' in changed:
+            self._reanchor()
+
+    # --- inputs ------------------------------------------------------------------------------
+    def command_callback(self, msg: Float64MultiArray) -> None:
+        values = msg.data
+        if len(values) != self.world.n:
+            self.reject('command_wrong_length',
+                        f'command of length {len(values)} refused: {COMMAND_TOPIC} needs '
+                        f'{self.world.n} joint velocities ({", ".join(self.joint_names)})')
+        elif not all(math.isfinite(v) for v in values):
+            self.reject('command_non_finite', 'command with NaN or Inf refused')
+        else:
+            self.counts['commands_accepted'] += 1
+            if self.world.protective_stop.latched:
+                self.counts['commands_during_protective_stop'] += 1
+            self.world.command_velocity(values)
+        if self.lockstep:
+            self._last_command_wall = time.monotonic()
+            self.advance(self.params['lockstep_steps_per_command'])
+
+    def probe_target_callback(self, msg: PointStamped) -> None:
+        p = (msg.point.x, msg.point.y, msg.point.z)
+        if not all(math.isfinite(v) for v in p):
+            self.reject('probe_target_non_finite', 'probe target with NaN or Inf refused')
+            return
+        if msg.header.frame_id not in ('', 'world'):
+            self.reject('probe_target_wrong_frame',
+                        f'probe target in frame {msg.header.frame_id!r} refused: use "world"')
+            return
+        self.world.set_probe_target(p)
+
+    def reject(self, key: str, message: str) -> None:
+        self.counts[key] += 1
+        self.get_logger().warn(f'{message} (x{self.counts[key]})',
+                               throttle_duration_sec=WARN_THROTTLE_S)
+
+    def reset_protective_stop_callback(self, request, response):
+        was = self.world.protective_stop.latched
+        reason = self.world.protective_stop.reason
+        self.world.protective_stop.reset()
+        self.world.velocity_loop.reset()
+        response.success = True
+        response.message = f'protective stop cleared ({reason})' if was else 'no protective stop'
+        self.get_logger().info(response.message)
+        self.publish_stop_state()
+        return response
+
+    def reset_world_callback(self, request, response):
+        self.world.reset()
+        self._reanchor()
+        response.success = True
+        response.message = f'world reset to the start pose at t={self.world.time:.3f} s'
+        self.publish_stop_state()
+        return response
+
+    # --- stepping ----------------------------------------------------------------------------
+    def _reanchor(self) -> None:
+        self._wall_anchor = time.monotonic()
+        self._sim_anchor = self.world.time
+
+    def realtime_callback(self) -> None:
+        rtf = self.params['real_time_factor']
+        due_time = self._sim_anchor + (time.monotonic() - self._wall_anchor) * rtf
+        due = int((due_time - self.world.time) / self.dt + 1e-9)
+        if due > MAX_CATCH_UP_STEPS:
+            self.overruns += 1
+            self.counts['overrun_steps_dropped'] += due - MAX_CATCH_UP_STEPS
+            due = MAX_CATCH_UP_STEPS
+            self.advance(due)
+            self._reanchor()
+            return
+        self.advance(due)
+
+    def lockstep_timeout_callback(self) -> None:
+        if time.monotonic() - self._last_command_wall >= self.params['lockstep_timeout_s']:
+            self.counts['lockstep_timeouts'] += 1
+            self._last_command_wall = time.monotonic()
+            self.advance(self.params['lockstep_steps_per_command'])
+
+    def advance(self, steps: int) -> None:
+        for _ in range(steps):
+            if not self.context.ok():   # shutting down (Ctrl-C / SIGTERM) mid-callback
+                return
+            self.world.step()
+            self.steps += 1
+            try:
+                self.publish_state()
+            except RCLError:
+                if self.context.ok():
+                    raise
+                return
+        if self.world.protective_stop.latched != self._stop_reported:
+            self.publish_stop_state()
+
+    # --- outputs -----------------------------------------------------------------------------
+    def publish_state(self) -> None:
+        w = self.world
+        stamp = to_time(w.time)
+        self.clock_pub.publish(Clock(clock=stamp))
+        if self.steps % self.params['joint_state_divisor'] == 0:
+            # effort = the torque each joint's drive transmits (the joint load the optical
+            # torque sensors transduce)
+            self.joint_state_pub.publish(joint_state(
+                stamp, self.joint_names, w.joint_positions(), w.joint_velocities(),
+                w.joint_loads()))
+        if self.steps % self.sensor_every == 0:
+            self.publish_sensors(stamp)
+        if self.nodes_pub is not None and self.steps % self.nodes_every == 0:
+            nodes = w.skin_node_positions()
+            self.nodes_pub.publish(point_cloud(
+                stamp, 'taclink', ('x', 'y', 'z', 'dx', 'dy', 'dz'),
+                np.hstack([nodes, nodes - w.skin_rest])))
+
+    def publish_sensors(self, stamp) -> None:
+        w = self.world
+        force, point = w.contact_summary()
+        wrench = WrenchStamped()
+        wrench.header.stamp = stamp
+        wrench.header.frame_id = 'world'
+        wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z = force.tolist()
+        self.contact_wrench_pub.publish(wrench)
+        pt = PointStamped()
+        pt.header = wrench.header
+        pt.point.x, pt.point.y, pt.point.z = point.tolist()
+        self.contact_point_pub.publish(pt)
+        if w.spec.gauge_geoms:
+            gauge = WrenchStamped()
+            gauge.header = wrench.header
+            g = w.gauge_force()
+            gauge.wrench.force.x, gauge.wrench.force.y, gauge.wrench.force.z = g.tolist()
+            self.gauge_pub.publish(gauge)
+        for patch, pub in self.patch_pubs.items():
+            pts, forces = w.patch_contacts(patch)
+            pub.publish(point_cloud(stamp, f'patch_{patch}', ('x', 'y', 'z', 'fx', 'fy', 'fz'),
+                                    np.hstack([pts, forces])))
+        if self.probe_pub is not None:
+            probe = PointStamped()
+            probe.header = wrench.header
+            probe.point.x, probe.point.y, probe.point.z = w.probe_position().tolist()
+            self.probe_pub.publish(probe)
+
+    def publish_stop_state(self) -> None:
+        latched = self.world.protective_stop.latched
+        if latched and not self._stop_reported:
+            self.get_logger().error(f'protective stop: {self.world.protective_stop.reason}')
+        self._stop_reported = latched
+        self.stop_pub.publish(Bool(data=latched))
+
+    def diagnostics_callback(self) -> None:
+        now_wall = time.monotonic()
+        cpu = _cpu_seconds()
+        wall = now_wall - self._diag_wall
+        rtf = (self.world.time - self._diag_sim) / wall if wall > 0 else 0.0
+        cpu_pct = 100.0 * (cpu - self._diag_cpu) / wall if wall > 0 else 0.0
+        self._diag_wall, self._diag_sim, self._diag_cpu = now_wall, self.world.time, cpu
+        stamp = to_time(self.world.time)
+        rejected = sum(v for k, v in self.counts.items() if k.startswith(('command_', 'probe_'))
+                       and k != 'commands_accepted' and k != 'commands_during_protective_stop')
+        loop_level = diag.OK
+        if not self.lockstep and rtf < 0.9 * self.params['real_time_factor']:
+            loop_level = diag.WARN
+        stop = self.world.protective_stop
+        statuses = [
+            diag.status('arm_driver: loop', loop_level,
+                        f'{self.params["mode"]}, real-time factor {rtf:.3f}',
+                        {'real_time_factor': rtf, 'cpu_percent': cpu_pct,
+                         'sim_time_s': self.world.time, 'steps': self.steps,
+                         'overruns': self.overruns,
+                         'overrun_steps_dropped': self.counts['overrun_steps_dropped'],
+                         'lockstep_timeouts': self.counts['lockstep_timeouts']}),
+            diag.status('arm_driver: commands', diag.WARN if rejected else diag.OK,
+                        f'{rejected} rejected inputs' if rejected else 'ok',
+                        {'accepted': self.counts['commands_accepted'],
+                         'wrong_length': self.counts['command_wrong_length'],
+                         'non_finite': self.counts['command_non_finite'],
+                         'during_protective_stop':
+                             self.counts['commands_during_protective_stop'],
+                         'probe_rejected': self.counts['probe_target_non_finite']
+                         + self.counts['probe_target_wrong_frame'],
+                         'stale': int(self.world.velocity_loop.stale)}),
+            diag.status('arm_driver: protective stop', diag.ERROR if stop.latched else diag.OK,
+                        stop.reason if stop.latched else 'clear',
+                        {'latched': stop.latched, 'count': stop.count}),
+        ]
+        self.diag_pub.publish(diag.array(stamp, statuses))
+
+
+def _cpu_seconds() -> float:
+    t = os.times()
+    return t.user + t.system
+
+
+def main(args=None) -> None:
+    sys.exit(run_node(ArmDriver, 'arm_driver', args, events_executor=True))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,62 @@
+"""Parameters of the ``arm_driver`` node (specs with ranges) and their mapping to the sim."""
+
+from typing import Any, Mapping
+
+from tactile_arm.params import ParamSpec
+from tactile_arm.sim.world import SCENARIOS, WorldConfig
+
+ARM_DRIVER_PARAMS = (
+    ParamSpec('scenario', 'ur5e_taclink', 'MJCF scenario to simulate',
+              choices=tuple(sorted(SCENARIOS)), read_only=True),
+    ParamSpec('link', 'soft', 'Extended link of ur5e_taclink: soft TacLink or the stiff pipe',
+              choices=('soft', 'stiff'), read_only=True),
+    ParamSpec('physics_rate_hz', 1000.0, 'Physics steps per simulated second',
+              min_value=100.0, max_value=5000.0, read_only=True),
+    ParamSpec('mode', 'realtime', 'realtime: wall-clock paced; lockstep: a step per command',
+              choices=('realtime', 'lockstep'), read_only=True),
+    ParamSpec('real_time_factor', 1.0, 'Target sim seconds per wall second (realtime mode)',
+              min_value=0.01, max_value=10.0),
+    ParamSpec('lockstep_steps_per_command', 2, 'Lockstep: physics steps per command received',
+              min_value=1, max_value=100),
+    ParamSpec('lockstep_timeout_s', 1.0,
+              'Lockstep: wall seconds to wait for a command before stepping anyway',
+              min_value=0.001, max_value=60.0),
+    ParamSpec('command_timeout_s', 0.05, 'Commands older than this are stale: hold zero velocity',
+              min_value=0.001, max_value=1.0),
+    ParamSpec('velocity_lag_s', 0.01, 'First-order tracking lag of the joint velocity loop',
+              min_value=0.0, max_value=0.5),
+    ParamSpec('command_delay_s', 0.002, 'Transport delay of a velocity command',
+              min_value=0.0, max_value=0.1),
+    ParamSpec('acceleration_scale', 1.0, 'Scale on the robot joint acceleration limits',
+              min_value=0.01, max_value=10.0, read_only=True),
+    ParamSpec('protective_stop', True, 'Latch a protective stop on excessive force or torque'),
+    ParamSpec('max_contact_force_N', 100.0, 'Protective stop: contact force limit on the arm',
+              min_value=0.1, max_value=1000.0),
+    ParamSpec('max_servo_torque_scale', 1.0,
+              'Protective stop: servo torque limit as a fraction of each joint torque limit',
+              min_value=0.01, max_value=1.0),
+    ParamSpec('joint_state_divisor', 1, 'Publish /joint_states every N physics steps',
+              min_value=1, max_value=100),
+    ParamSpec('sensor_rate_hz', 500.0,
+              'Rate of the raw skin contacts and of the ground truth',
+              min_value=1.0, max_value=5000.0),
+    ParamSpec('skin_nodes_rate_hz', 100.0, 'Rate of the TacLink skin node positions',
+              min_value=1.0, max_value=1000.0),
+    ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics',
+              min_value=0.1, max_value=10.0),
+)
+
+
+def world_config(values: Mapping[str, Any]) -> WorldConfig:
+    return WorldConfig(
+        scenario=values['scenario'],
+        link=values['link'],
+        timestep=1.0 / values['physics_rate_hz'],
+        velocity_lag_s=values['velocity_lag_s'],
+        command_delay_s=values['command_delay_s'],
+        command_timeout_s=values['command_timeout_s'],
+        acceleration_scale=values['acceleration_scale'],
+        protective_stop=values['protective_stop'],
+        max_contact_force_N=values['max_contact_force_N'],
+        max_servo_torque_scale=values['max_servo_torque_scale'],
+    )

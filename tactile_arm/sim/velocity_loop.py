@@ -1,0 +1,119 @@
+"""UR-like low-level joint velocity loop and protective stop (no ROS).
+
+The UR's built-in controller tracks a joint velocity command (ros-control's velocity interface)
+with a transport delay, acceleration and velocity limits and a tracking lag. Modelled here as
+
+    command --(delay)--> clamp to +-v_max --(rate limit a_max)--> first-order lag tau --> v_ref
+
+and the MuJoCo velocity servo tracks ``v_ref``. Commands older than ``command_timeout_s`` are
+stale: the loop then brings the joints to zero velocity (at the acceleration limit), as the UR
+does when its command stream stops.
+
+The protective stop latches when the contact force on the arm or a joint's servo torque exceeds
+its limit, like the UR's built-in safety (paper 001, Fig. 8: the stiff link at 0.4 rad/s); while
+latched the loop commands zero velocity and ignores commands until reset.
+"""
+
+from collections import deque
+from dataclasses import dataclass
+from typing import Deque, Optional, Sequence, Tuple
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class VelocityLoopConfig:
+    max_velocity: Tuple[float, ...]       # rad/s per joint
+    max_acceleration: Tuple[float, ...]   # rad/s^2 per joint
+    lag_s: float = 0.01                   # first-order tracking time constant
+    delay_s: float = 0.002                # transport delay of the command
+    command_timeout_s: float = 0.05       # older commands are stale
+
+    def __post_init__(self) -> None:
+        if len(self.max_velocity) != len(self.max_acceleration):
+            raise ValueError('max_velocity and max_acceleration need one entry per joint')
+        if min(self.max_velocity) <= 0 or min(self.max_acceleration) <= 0:
+            raise ValueError('velocity and acceleration limits must be positive')
+        if self.lag_s < 0 or self.delay_s < 0 or self.command_timeout_s <= 0:
+            raise ValueError('lag and delay must be >= 0, command_timeout_s > 0')
+
+
+class VelocityLoop:
+    """Delay, limits and lag between the commanded and the servo's reference velocity."""
+
+    def __init__(self, config: VelocityLoopConfig) -> None:
+        self.config = config
+        self.n = len(config.max_velocity)
+        self._vmax = np.asarray(config.max_velocity, dtype=float)
+        self._amax = np.asarray(config.max_acceleration, dtype=float)
+        self.reset()
+
+    def reset(self) -> None:
+        self._queue: Deque[Tuple[float, np.ndarray]] = deque()
+        self._active = np.zeros(self.n)       # command after the delay
+        self._active_time = -np.inf           # when the active command was sent
+        self._limited = np.zeros(self.n)      # after velocity and acceleration limits
+        self.reference = np.zeros(self.n)     # after the lag: what the servo tracks
+        self.stale = True
+
+    def command(self, velocity: Sequence[float], t: float) -> None:
+        """Queue a validated command sent at time ``t`` (s)."""
+        self._queue.append((t, np.array(velocity, dtype=float)))
+
+    def update(self, t: float, dt: float, hold: bool = False) -> np.ndarray:
+        """Advance to time ``t`` by ``dt``; ``hold`` forces zero velocity (protective stop)."""
+        cfg = self.config
+        while self._queue and self._queue[0][0] + cfg.delay_s <= t + 1e-12:
+            self._active_time, self._active = self._queue.popleft()
+        self.stale = (t - self._active_time) > cfg.command_timeout_s + cfg.delay_s
+        target = np.zeros(self.n) if (hold or self.stale) else np.clip(
+            self._active, -self._vmax, self._vmax)
+        step = self._amax * dt
+        self._limited = self._limited + np.clip(target - self._limited, -step, step)
+        if cfg.lag_s > 0.0:
+            alpha = 1.0 - np.exp(-dt / cfg.lag_s)
+            self.reference = self.reference + alpha * (self._limited - self.reference)
+        else:
+            self.reference = self._limited.copy()
+        return self.reference
+
+
+@dataclass(frozen=True)
+class ProtectiveStopConfig:
+    enabled: bool = True
+    max_contact_force_N: float = 100.0
+    max_joint_torque_Nm: Tuple[float, ...] = ()   # servo torque (gravity excluded) per joint
+
+
+class ProtectiveStop:
+    """Latches on excessive contact force or servo torque; cleared only by ``reset``."""
+
+    def __init__(self, config: ProtectiveStopConfig) -> None:
+        self.config = config
+        self.latched = False
+        self.reason = ''
+        self.count = 0
+
+    def check(self, contact_force_N: float, servo_torque_Nm: np.ndarray, t: float) -> bool:
+        cfg = self.config
+        if not cfg.enabled or self.latched:
+            return self.latched
+        reason: Optional[str] = None
+        if contact_force_N > cfg.max_contact_force_N:
+            reason = (f'contact force {contact_force_N:.1f} N > {cfg.max_contact_force_N:.1f} N '
+                      f'at t={t:.3f} s')
+        elif cfg.max_joint_torque_Nm:
+            over = np.abs(servo_torque_Nm) > np.asarray(cfg.max_joint_torque_Nm)
+            if np.any(over):
+                j = int(np.argmax(over))
+                reason = (f'joint {j} servo torque {servo_torque_Nm[j]:.1f} N m exceeds '
+                          f'{cfg.max_joint_torque_Nm[j]:.1f} N m at t={t:.3f} s')
+        if reason is not None:
+            self.latched = True
+            self.reason = reason
+            self.count += 1
+        return self.latched
+
+    def reset(self) -> None:
+        self.latched = False
+        self.reason = ''

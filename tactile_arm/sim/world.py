@@ -1,0 +1,326 @@
+"""The simulated world of the arm driver: MuJoCo physics, velocity loop, protective stop.
+
+No ROS here: the ``arm_driver`` node and the batch experiments use this same class. One MJCF
+model per robot (``models/``) is the single source of truth for kinematics and dynamics.
+"""
+
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import mujoco
+import numpy as np
+
+from tactile_arm.resources import model_path
+from tactile_arm.sim.velocity_loop import (
+    ProtectiveStop, ProtectiveStopConfig, VelocityLoop, VelocityLoopConfig)
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """What the driver needs to know of a scenario beyond its MJCF."""
+
+    name: str
+    models: Dict[str, str]                 # link variant -> MJCF model name
+    joints: Tuple[str, ...]                # commanded arm joints, in command order
+    max_velocity: Tuple[float, ...]        # rad/s
+    max_acceleration: Tuple[float, ...]    # rad/s^2
+    arm_bodies_root: str                   # contacts on this subtree are contacts on the arm
+    gauge_geoms: Tuple[str, ...] = ()      # force-gauge fixture geoms
+    patches: Tuple[str, ...] = ()          # taxel patches: site patch_<name>, geom <name>_skin
+    skin_node_prefix: str = ''             # TacLink nodes: bodies/joints node0..node{N-1}
+    skin_frame_body: str = ''              # frame of the TacLink node positions
+    probe_joints: Tuple[str, ...] = ()     # probe position servos (x, y, z)
+    servo_torque_limit: Tuple[float, ...] = field(default=())
+
+
+SCENARIOS: Dict[str, ScenarioSpec] = {
+    # UR5e limits: 180 deg/s on every joint; 150 / 28 N m torque; acceleration assumed 40 rad/s^2.
+    'ur5e_taclink': ScenarioSpec(
+        name='ur5e_taclink',
+        models={'soft': 'ur5e_taclink', 'stiff': 'ur5e_stifflink'},
+        joints=('shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint',
+                'wrist_1_joint', 'wrist_2_joint', 'wrist_3_joint'),
+        max_velocity=(np.pi,) * 6,
+        max_acceleration=(40.0,) * 6,
+        arm_bodies_root='link1',
+        gauge_geoms=('gauge_pad',),
+        skin_node_prefix='node',
+        skin_frame_body='taclink',
+        servo_torque_limit=(150.0, 150.0, 150.0, 28.0, 28.0, 28.0),
+    ),
+    'whole_arm_4dof': ScenarioSpec(
+        name='whole_arm_4dof',
+        models={'soft': 'whole_arm_4dof'},
+        joints=('shoulder_pitch', 'shoulder_roll', 'upper_arm_yaw', 'elbow'),
+        max_velocity=(1.5,) * 4,
+        max_acceleration=(10.0,) * 4,
+        arm_bodies_root='shoulder',
+        patches=('upper_arm', 'forearm'),
+        probe_joints=('probe_x', 'probe_y', 'probe_z'),
+        servo_torque_limit=(12.5, 10.5, 4.5, 4.5),
+    ),
+}
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    scenario: str = 'ur5e_taclink'
+    link: str = 'soft'
+    timestep: float = 0.001
+    velocity_lag_s: float = 0.01
+    command_delay_s: float = 0.002
+    command_timeout_s: float = 0.05
+    acceleration_scale: float = 1.0
+    protective_stop: bool = True
+    max_contact_force_N: float = 100.0
+    max_servo_torque_scale: float = 1.0   # servo torque limit = scale * the joint's limit
+
+
+@dataclass
+class Contact:
+    """One contact on the arm, in the world frame; ``force`` acts on the arm."""
+
+    position: np.ndarray
+    force: np.ndarray
+    arm_geom: str
+    other_geom: str
+
+
+class ArmWorld:
+    """A scenario's MuJoCo model and data with the UR-like velocity loop."""
+
+    def __init__(self, config: WorldConfig) -> None:
+        if config.scenario not in SCENARIOS:
+            raise ValueError(f'unknown scenario {config.scenario!r}; '
+                             f'known: {", ".join(sorted(SCENARIOS))}')
+        spec = SCENARIOS[config.scenario]
+        if config.link not in spec.models:
+            raise ValueError(f'scenario {spec.name!r} has no link {config.link!r}; '
+                             f'known: {", ".join(sorted(spec.models))}')
+        self.config = config
+        self.spec = spec
+        self.model_name = spec.models[config.link]
+        self.model = mujoco.MjModel.from_xml_path(str(model_path(self.model_name)))
+        self.model.opt.timestep = config.timestep
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.joint_ids = np.array([m.joint(j).id for j in spec.joints])
+        self.qpos_adr = m.jnt_qposadr[self.joint_ids]
+        self.dof_adr = m.jnt_dofadr[self.joint_ids]
+        self.actuator_ids = np.array([m.actuator(f'{j}_velocity').id for j in spec.joints])
+        self.n = len(spec.joints)
+        self.velocity_loop = VelocityLoop(VelocityLoopConfig(
+            max_velocity=spec.max_velocity,
+            max_acceleration=tuple(a * config.acceleration_scale for a in spec.max_acceleration),
+            lag_s=config.velocity_lag_s, delay_s=config.command_delay_s,
+            command_timeout_s=config.command_timeout_s))
+        self.protective_stop = ProtectiveStop(ProtectiveStopConfig(
+            enabled=config.protective_stop, max_contact_force_N=config.max_contact_force_N,
+            max_joint_torque_Nm=tuple(config.max_servo_torque_scale * t
+                                      for t in spec.servo_torque_limit)))
+        self._arm_geoms = self._subtree_geoms(spec.arm_bodies_root)
+        self._arm_geom_mask = np.zeros(m.ngeom, dtype=bool)
+        self._arm_geom_mask[list(self._arm_geoms)] = True
+        self._gauge_geoms = {m.geom(g).id for g in spec.gauge_geoms}
+        self._probe_act = np.array([m.actuator(p).id for p in spec.probe_joints], dtype=int)
+        self._probe_qpos = np.array([m.jnt_qposadr[m.joint(p).id] for p in spec.probe_joints],
+                                    dtype=int)
+        if spec.probe_joints:
+            self.probe_origin = m.body('probe').pos.copy()
+        self._init_skin()
+        self._init_patches()
+        self.reset()
+
+    # --- set-up ------------------------------------------------------------------------------
+    def _subtree_geoms(self, root: str) -> set:
+        m = self.model
+        root_id = m.body(root).id
+        bodies = set()
+        for b in range(m.nbody):
+            a = b
+            while a > 0:
+                if a == root_id:
+                    bodies.add(b)
+                    break
+                a = m.body_parentid[a]
+        return {g for g in range(m.ngeom) if m.geom_bodyid[g] in bodies}
+
+    def _init_skin(self) -> None:
+        m, spec = self.model, self.spec
+        self.skin_body_ids = np.zeros(0, dtype=int)
+        if not spec.skin_node_prefix or self.config.link != 'soft':
+            return
+        ids, i = [], 0
+        while True:
+            bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f'{spec.skin_node_prefix}{i}')
+            if bid < 0:
+                break
+            ids.append(bid)
+            i += 1
+        self.skin_body_ids = np.array(ids, dtype=int)
+        self.skin_frame_id = m.body(spec.skin_frame_body).id
+        # rest positions x_i^o in the link frame (Eq. 1): the node bodies' positions in the model
+        self.skin_rest = m.body_pos[self.skin_body_ids].copy()
+
+    def _init_patches(self) -> None:
+        m = self.model
+        self.patch_site_ids = {p: m.site(f'patch_{p}').id for p in self.spec.patches}
+        self.patch_geom_ids = {p: m.geom(f'{p}_skin').id for p in self.spec.patches}
+        self._patch_of_geom = {gid: p for p, gid in self.patch_geom_ids.items()}
+
+    # --- control -----------------------------------------------------------------------------
+    def reset(self, keyframe: str = 'start') -> None:
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(keyframe).id)
+        mujoco.mj_forward(self.model, self.data)
+        self.velocity_loop.reset()
+        self.protective_stop.reset()
+        self._probe_target = np.zeros(len(self._probe_act))
+        self._contacts: Optional[List[Contact]] = None
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def command_velocity(self, velocity: Sequence[float]) -> None:
+        """Queue a joint velocity command (validated by the caller) sent now."""
+        if len(velocity) != self.n:
+            raise ValueError(f'expected {self.n} joint velocities, got {len(velocity)}')
+        self.velocity_loop.command(velocity, self.time)
+
+    def set_probe_target(self, position_world: Sequence[float]) -> None:
+        if not len(self._probe_act):
+            raise ValueError(f'scenario {self.spec.name!r} has no probe')
+        self._probe_target = np.asarray(position_world, dtype=float) - self.probe_origin
+
+    def step(self) -> None:
+        """One physics step: velocity loop -> servo references -> MuJoCo -> protective stop."""
+        d = self.data
+        dt = self.model.opt.timestep
+        ref = self.velocity_loop.update(self.time, dt, hold=self.protective_stop.latched)
+        d.ctrl[self.actuator_ids] = ref
+        if len(self._probe_act):
+            d.ctrl[self._probe_act] = self._probe_target
+        mujoco.mj_step(self.model, d)
+        self._contacts = None
+        self.protective_stop.check(self.contact_force_magnitude(), self.servo_torque(), self.time)
+
+    # --- observations ------------------------------------------------------------------------
+    def joint_positions(self) -> np.ndarray:
+        return self.data.qpos[self.qpos_adr].copy()
+
+    def joint_velocities(self) -> np.ndarray:
+        return self.data.qvel[self.dof_adr].copy()
+
+    def joint_loads(self) -> np.ndarray:
+        """Torque transmitted through each joint's drive (what a joint torque sensor sees):
+        servo torque plus the controller's gravity compensation."""
+        return self.data.qfrc_actuator[self.dof_adr].copy()
+
+    def servo_torque(self) -> np.ndarray:
+        """The velocity servo's torque alone (gravity compensation excluded)."""
+        return self.data.actuator_force[self.actuator_ids].copy()
+
+    def contacts(self) -> List[Contact]:
+        """Contacts between the arm (its subtree) and anything else, force acting on the arm."""
+        if self._contacts is not None:
+            return self._contacts
+        m = self.model
+        out: List[Contact] = []
+        for k, (pos, force, arm, other) in enumerate(zip(*self._arm_contact_arrays())):
+            out.append(Contact(position=pos, force=force, arm_geom=m.geom(arm).name,
+                               other_geom=m.geom(other).name))
+        self._contacts = out
+        return out
+
+    def _arm_contact_arrays(self):
+        """Vectorised contacts on the arm: positions, forces on the arm (world), geom ids.
+
+        With elliptic cones (the models' option) the constraint forces of a contact are its
+        contact-frame components (normal first), so no per-contact call is needed.
+        """
+        d = self.data
+        ncon = d.ncon
+        if ncon == 0:
+            empty = np.zeros((0, 3))
+            return empty, empty, np.zeros(0, int), np.zeros(0, int)
+        con = d.contact
+        g1 = con.geom1[:ncon]
+        g2 = con.geom2[:ncon]
+        in1 = self._arm_geom_mask[g1]
+        in2 = self._arm_geom_mask[g2]
+        keep = (in1 != in2) & (con.efc_address[:ncon] >= 0)
+        adr = con.efc_address[:ncon][keep]
+        dim = con.dim[:ncon][keep]
+        local = np.zeros((len(adr), 3))
+        local[:, 0] = d.efc_force[adr]
+        has_t = dim >= 3
+        local[has_t, 1] = d.efc_force[adr[has_t] + 1]
+        local[has_t, 2] = d.efc_force[adr[has_t] + 2]
+        frames = con.frame[:ncon][keep].reshape(-1, 3, 3)
+        force_on_g2 = np.einsum('kij,ki->kj', frames, local)   # frame rows are the axes
+        sign = np.where(in2[keep], 1.0, -1.0)[:, None]
+        forces = force_on_g2 * sign
+        arm = np.where(in2[keep], g2[keep], g1[keep])
+        other = np.where(in2[keep], g1[keep], g2[keep])
+        return con.pos[:ncon][keep].copy(), forces, arm, other
+
+    def contact_force_magnitude(self) -> float:
+        """Magnitude of the total contact force on the arm (N)."""
+        forces = self._arm_contact_arrays()[1]
+        return float(np.linalg.norm(forces.sum(axis=0))) if len(forces) else 0.0
+
+    def contact_summary(self) -> Tuple[np.ndarray, np.ndarray]:
+        """Total force on the arm and its force-weighted centre (world), zeros if no contact."""
+        cons = self.contacts()
+        if not cons:
+            return np.zeros(3), np.zeros(3)
+        forces = np.array([c.force for c in cons])
+        positions = np.array([c.position for c in cons])
+        weights = np.linalg.norm(forces, axis=1)
+        total = forces.sum(axis=0)
+        if weights.sum() <= 0.0:
+            return total, positions.mean(axis=0)
+        return total, (positions * weights[:, None]).sum(axis=0) / weights.sum()
+
+    def gauge_force(self) -> np.ndarray:
+        """Force on the gauge fixture (world frame), tared: contact forces only."""
+        total = np.zeros(3)
+        if not self._gauge_geoms:
+            return total
+        gauge_names = {self.model.geom(g).name for g in self._gauge_geoms}
+        for c in self.contacts():
+            if c.other_geom in gauge_names:
+                total -= c.force
+        return total
+
+    def skin_node_positions(self) -> np.ndarray:
+        """Node positions x_i in the link frame (N, 3)."""
+        if not len(self.skin_body_ids):
+            return np.zeros((0, 3))
+        d = self.data
+        frame_pos = d.xpos[self.skin_frame_id]
+        frame_rot = d.xmat[self.skin_frame_id].reshape(3, 3)
+        return (d.xpos[self.skin_body_ids] - frame_pos) @ frame_rot
+
+    def skin_displacements(self) -> np.ndarray:
+        """Nodal displacements d_i = x_i - x_i^o (Eq. 1 of paper 001), link frame (N, 3)."""
+        return self.skin_node_positions() - self.skin_rest
+
+    def patch_contacts(self, patch: str) -> Tuple[np.ndarray, np.ndarray]:
+        """Contact points and forces on one taxel patch, in the patch frame: (K, 3), (K, 3)."""
+        gid = self.patch_geom_ids[patch]
+        name = self.model.geom(gid).name
+        sid = self.patch_site_ids[patch]
+        pos = self.data.site_xpos[sid]
+        rot = self.data.site_xmat[sid].reshape(3, 3)
+        pts, fs = [], []
+        for c in self.contacts():
+            if c.arm_geom == name:
+                pts.append((c.position - pos) @ rot)
+                fs.append(c.force @ rot)
+        if not pts:
+            return np.zeros((0, 3)), np.zeros((0, 3))
+        return np.array(pts), np.array(fs)
+
+    def probe_position(self) -> np.ndarray:
+        return self.probe_origin + self.data.qpos[self._probe_qpos]

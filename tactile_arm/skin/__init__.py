@@ -1,0 +1,1 @@
+"""Kinotex-like taxel skin (paper 000, Sec. 2): intensity images and contact regions."""
