@@ -28,15 +28,18 @@
         <joint name="shoulder_roll" class="arm_joint" axis="1 0 0"/>
         <inertial pos="0 0 0" mass="0.3" diaginertia="0.0004 0.0004 0.0004"/>
         <body name="upper_arm" gravcomp="1">
-          <joint name="upper_arm_yaw" class="arm_joint" axis="0 0 1"/>
         <inertial pos="0 0 -0.15" mass="1.2" diaginertia="0.01008 0.01008 0.00216"/>
         <geom name="upper_arm_skin" class="skin" type="cylinder" size="0.06 0.15" pos="0 0 -0.15"/>
         <site name="patch_upper_arm" pos="0 0 -0.04" quat="-0.5 0.5 -0.5 0.5" size="0.004"/>
-          <body name="forearm" pos="0 0 -0.3" gravcomp="1">
-            <joint name="elbow" class="arm_joint" axis="0 -1 0"/>
+          <body name="elbow_yaw_link" pos="0 0 -0.3" gravcomp="1">
+            <joint name="upper_arm_yaw" class="arm_joint" axis="0 0 1"/>
+            <inertial pos="0 0 0" mass="0.1" diaginertia="0.0001 0.0001 0.0001"/>
+            <body name="forearm" gravcomp="1">
+              <joint name="elbow" class="arm_joint" axis="0 -1 0"/>
           <inertial pos="0 0 -0.14" mass="0.8" diaginertia="0.00572667 0.00572667 0.001"/>
         <geom name="forearm_skin" class="skin" type="cylinder" size="0.05 0.14" pos="0 0 -0.14"/>
         <site name="patch_forearm" pos="0 0 -0.04" quat="-0.5 0.5 -0.5 0.5" size="0.004"/>
+            </body>
           </body>
         </body>
       </body>

@@ -4,6 +4,7 @@ Each sub-command lives in its own module and is imported only when used, so ``--
 """
 
 import argparse
+import importlib
 import sys
 from typing import List, Optional
 
@@ -108,14 +109,9 @@ def _add_param(sub) -> None:
 def _add_bench(sub) -> None:
     p = sub.add_parser('bench', help='benchmarks that print figures',
                        description='Benchmarks; each prints its figures and can write JSON.')
-    bsub = p.add_subparsers(dest='bench_cmd', required=True, metavar='{driver}')
-    d = bsub.add_parser('driver', help='physics steps/s, real-time factor, CPU, jitter',
-                        description='Physics steps per second of each scenario in-process; '
-                        'the driver as a separate process at 1 kHz: real-time factor and CPU; '
-                        '/joint_states rate and jitter seen by a subscriber in another process.')
-    d.add_argument('--steps', type=int, default=5000, help='in-process steps per scenario')
-    d.add_argument('--duration', type=float, default=10.0, help='process run time (s)')
-    d.add_argument('--json', default='', help='write the figures to FILE')
+    bsub = p.add_subparsers(dest='bench_cmd', required=True)
+    for plugin in _plugins('register_bench'):
+        plugin.register_bench(bsub)
 
 
 def _add_demo(sub) -> None:
@@ -126,13 +122,28 @@ def _add_demo(sub) -> None:
     p.add_argument('--speed', type=float, default=0.2, help='joint-1 speed toward the fixture')
 
 
+def _cli_modules():
+    """The modules of tactile_arm.cli (imported once; they import heavy things lazily)."""
+    import pkgutil
+    import tactile_arm.cli as pkg
+    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda i: i.name):
+        if info.name != 'main':
+            yield importlib.import_module(f'tactile_arm.cli.{info.name}')
+
+
+def _plugins(attribute: str):
+    """Sub-command modules: ``register(subparsers)``, ``COMMAND`` and ``main(args) -> int``;
+    benchmark modules: ``register_bench(bench_subparsers)`` setting ``bench_main``."""
+    return [m for m in _cli_modules() if hasattr(m, attribute)]
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='tactile-arm',
         description='Simulated whole-body tactile robot arm (ROS 2 Jazzy): run nodes, launch '
         'scenarios, inspect topics, run benchmarks and the demo.')
     sub = parser.add_subparsers(dest='command', required=True,
-                                metavar='{run,launch,topic,service,param,bench,demo}')
+                                metavar='COMMAND')
     _add_run(sub)
     _add_launch(sub)
     _add_topic(sub)
@@ -140,6 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_param(sub)
     _add_bench(sub)
     _add_demo(sub)
+    for plugin in _plugins('register'):
+        plugin.register(sub)
     return parser
 
 
@@ -163,11 +176,13 @@ def main(argv: Optional[List[str]] = None) -> int:
         from tactile_arm.cli import param
         return param.main(args)
     if args.command == 'bench':
-        from tactile_arm.cli import bench
-        return bench.main(args)
+        return args.bench_main(args)
     if args.command == 'demo':
         from tactile_arm.cli.demo import demo_main
         return demo_main(args)
+    for plugin in _plugins('register'):
+        if getattr(plugin, 'COMMAND', None) == args.command:
+            return plugin.main(args)
     raise AssertionError(args.command)
 
 

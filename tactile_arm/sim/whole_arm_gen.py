@@ -3,6 +3,8 @@
 Joints (Fig. 3): J1 shoulder pitch, J2 shoulder roll, J3 upper-arm yaw, J4 elbow. At q = 0 the
 arm hangs down along -z; J1 about -y (positive swings the arm forward), J2 about +x (positive
 abducts), J3 about the upper arm's own axis, J4 about -y (positive flexes the elbow forward).
+As in the paper, J3 sits at the distal end of the upper arm (Eqs. 5-6: a force on the upper arm
+loads J1 and J2 only; Eq. 7: a force on the forearm loads J2, J3 and J4).
 The experiment pose (Fig. 4) has J1 = pi/2: the arm points forward (+x), both patches face up.
 
 The paper gives no link lengths or masses; these are assumptions of a human-sized arm:
@@ -98,11 +100,14 @@ def whole_arm_model() -> str:
         <joint name="shoulder_roll" class="arm_joint" axis="1 0 0"/>
         <inertial pos="0 0 0" mass="0.3" diaginertia="0.0004 0.0004 0.0004"/>
         <body name="upper_arm" gravcomp="1">
-          <joint name="upper_arm_yaw" class="arm_joint" axis="0 0 1"/>
 {_link('upper_arm', ua)}
-          <body name="forearm" pos="0 0 {-ua['length']:.6g}" gravcomp="1">
-            <joint name="elbow" class="arm_joint" axis="0 -1 0"/>
+          <body name="elbow_yaw_link" pos="0 0 {-ua['length']:.6g}" gravcomp="1">
+            <joint name="upper_arm_yaw" class="arm_joint" axis="0 0 1"/>
+            <inertial pos="0 0 0" mass="0.1" diaginertia="0.0001 0.0001 0.0001"/>
+            <body name="forearm" gravcomp="1">
+              <joint name="elbow" class="arm_joint" axis="0 -1 0"/>
   {_link('forearm', fa)}
+            </body>
           </body>
         </body>
       </body>

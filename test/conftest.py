@@ -1,0 +1,124 @@
+"""Shared test fixtures: an isolated ROS 2 graph per test and processes that never outlive it.
+
+Every test gets its own ROS_DOMAIN_ID (from a per-run base and the worker's pid) with
+localhost-only discovery, so two runs on one machine never hear each other; processes started
+through ``procs`` run in their own session and are killed (SIGINT, then SIGKILL) at teardown.
+"""
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Dict, List, Optional
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+VENV_BIN = Path(sys.prefix) / 'bin'
+_DOMAIN_BASE = random.Random(os.getpid() ^ int(time.time())).randrange(0, 200)
+_domain_counter = [0]
+
+
+def tactile_arm_cmd() -> List[str]:
+    """The CLI as a user runs it (the venv's console script)."""
+    script = VENV_BIN / 'tactile-arm'
+    if not script.exists():
+        pytest.fail(f'{script} is missing: run the README test command (scripts/bootstrap)')
+    return [str(script)]
+
+
+@pytest.fixture
+def ros_env(tmp_path, monkeypatch) -> Dict[str, str]:
+    """Environment of an isolated graph; also applied to this test process."""
+    _domain_counter[0] += 1
+    domain = (_DOMAIN_BASE + _domain_counter[0]) % 200 + 1
+    env = {
+        'ROS_DOMAIN_ID': str(domain),
+        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+        'ROS_LOG_DIR': str(tmp_path / 'ros_log'),
+        'PYTHONUNBUFFERED': '1',
+        'RCUTILS_COLORIZED_OUTPUT': '0',
+    }
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+    full = dict(os.environ)
+    full.update(env)
+    return full
+
+
+class Procs:
+    """Processes of one test, each in its own session; all stopped at teardown."""
+
+    def __init__(self, env: Dict[str, str], log_dir: Path) -> None:
+        self.env = env
+        self.log_dir = log_dir
+        self.procs: List[subprocess.Popen] = []
+        self.logs: Dict[int, Path] = {}
+
+    def start(self, cmd: List[str], name: Optional[str] = None) -> subprocess.Popen:
+        name = name or Path(cmd[0]).name
+        log = self.log_dir / f'{name}-{len(self.procs)}.log'
+        fh = open(log, 'wb')
+        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=self.env,
+                                start_new_session=True, stdin=subprocess.DEVNULL)
+        fh.close()
+        self.procs.append(proc)
+        self.logs[proc.pid] = log
+        return proc
+
+    def log(self, proc: subprocess.Popen) -> str:
+        return self.logs[proc.pid].read_text(errors='replace')
+
+    def run(self, cmd: List[str], timeout: float = 60.0) -> subprocess.CompletedProcess:
+        """Run a command to completion in the graph's environment."""
+        return subprocess.run(cmd, env=self.env, capture_output=True, text=True,
+                              timeout=timeout, stdin=subprocess.DEVNULL)
+
+    def stop(self, proc: subprocess.Popen, sig: int = signal.SIGINT,
+             timeout: float = 10.0) -> int:
+        if proc.poll() is None:
+            try:
+                os.killpg(proc.pid, sig)
+            except ProcessLookupError:
+                pass
+            try:
+                proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait(5)
+        return proc.returncode
+
+    def stop_all(self) -> None:
+        for proc in self.procs:
+            if proc.poll() is None:
+                try:
+                    os.killpg(proc.pid, signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+        end = time.monotonic() + 10.0
+        for proc in self.procs:
+            try:
+                proc.wait(max(0.1, end - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        for proc in self.procs:
+            if proc.poll() is None:
+                try:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                proc.wait(5)
+            try:   # children of a process whose own group leader already left
+                os.killpg(proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+
+
+@pytest.fixture
+def procs(ros_env, tmp_path):
+    group = Procs(ros_env, tmp_path)
+    yield group
+    group.stop_all()
