@@ -76,10 +76,10 @@
             </body>
         </body>
     </body>
-    <body name="gauge" pos="-0.45317747 -0.218010161 0.32" quat="0.843425226 0 0 -0.53724658">
+    <body name="gauge" pos="-0.44937288 -0.226166453 0.32" quat="0.843425226 0 0 -0.53724658">
       <site name="gauge" size="0.004"/>
-      <geom name="gauge_pad" class="fixture" type="box" size="0.006 0.02 0.02"/>
-      <geom name="gauge_body" class="link_visual" type="box" size="0.03 0.025 0.025" pos="0.036 0 0"/>
+      <geom name="gauge_pad" class="fixture" type="box" size="0.015 0.02 0.02"/>
+      <geom name="gauge_body" class="link_visual" type="box" size="0.03 0.025 0.025" pos="0.045 0 0"/>
     </body>
   </worldbody>
   <actuator>

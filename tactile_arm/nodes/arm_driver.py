@@ -94,7 +94,7 @@ class ArmDriver(Node):
         self.publish_state()
         self.publish_stop_state()
         if self.lockstep:
-            self.timer = self.create_timer(0.01, self.lockstep_timeout_callback)
+            self.timer = self.create_timer(0.05, self.lockstep_timeout_callback)
         else:
             self.timer = self.create_timer(min(self.dt, 0.001), self.realtime_callback)
         self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
@@ -130,6 +130,7 @@ class ArmDriver(Node):
                 self.counts['commands_during_protective_stop'] += 1
             self.world.command_velocity(values)
         if self.lockstep:
+            self.counts['lockstep_commands'] += 1
             self._last_command_wall = time.monotonic()
             self.advance(self.params['lockstep_steps_per_command'])
 
@@ -151,9 +152,7 @@ class ArmDriver(Node):
 
     def reset_protective_stop_callback(self, request, response):
         was = self.world.protective_stop.latched
-        reason = self.world.protective_stop.reason
-        self.world.protective_stop.reset()
-        self.world.velocity_loop.reset()
+        reason = self.world.reset_protective_stop()
         response.success = True
         response.message = f'protective stop cleared ({reason})' if was else 'no protective stop'
         self.get_logger().info(response.message)
@@ -187,6 +186,11 @@ class ArmDriver(Node):
         self.advance(due)
 
     def lockstep_timeout_callback(self) -> None:
+        if not self.counts['lockstep_commands']:
+            # Until the loop first closes, announce the current state again (same stamp) for
+            # commanders that join late; time does not advance without them.
+            self.publish_state()
+            return
         if time.monotonic() - self._last_command_wall >= self.params['lockstep_timeout_s']:
             self.counts['lockstep_timeouts'] += 1
             self._last_command_wall = time.monotonic()

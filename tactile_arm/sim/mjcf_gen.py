@@ -273,14 +273,14 @@ def _fixture_xml(contact_point: np.ndarray, direction: np.ndarray) -> str:
     """
     yaw = math.atan2(direction[1], direction[0])
     quat = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-    pad_half = 0.006
+    pad_half = 0.015   # thick enough that skin nodes cannot tunnel through at the bone's forces
     centre = contact_point + direction * pad_half
     return '\n'.join([
         f'    <body name="gauge" pos="{_fmt(centre)}" quat="{_fmt(quat)}">',
         '      <site name="gauge" size="0.004"/>',
         f'      <geom name="gauge_pad" class="fixture" type="box" size="{pad_half} 0.02 0.02"/>',
         '      <geom name="gauge_body" class="link_visual" type="box" size="0.03 0.025 0.025" '
-        'pos="0.036 0 0"/>',
+        f'pos="{pad_half + 0.03:.6g} 0 0"/>',
         '    </body>',
     ])
 

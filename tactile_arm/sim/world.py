@@ -109,6 +109,7 @@ class ArmWorld:
         self.dof_adr = m.jnt_dofadr[self.joint_ids]
         self.actuator_ids = np.array([m.actuator(f'{j}_velocity').id for j in spec.joints])
         self.n = len(spec.joints)
+        self._act_adr = m.actuator_actadr[self.actuator_ids]
         self.velocity_loop = VelocityLoop(VelocityLoopConfig(
             max_velocity=spec.max_velocity,
             max_acceleration=tuple(a * config.acceleration_scale for a in spec.max_acceleration),
@@ -202,7 +203,23 @@ class ArmWorld:
             d.ctrl[self._probe_act] = self._probe_target
         mujoco.mj_step(self.model, d)
         self._contacts = None
-        self.protective_stop.check(self.contact_force_magnitude(), self.servo_torque(), self.time)
+        was_latched = self.protective_stop.latched
+        if self.protective_stop.check(self.contact_force_magnitude(), self.servo_torque(),
+                                      self.time) and not was_latched:
+            self.hold_position()
+
+    def reset_protective_stop(self) -> str:
+        """Clear a latched stop (the UR's "unlock"); returns the reason it had latched."""
+        reason = self.protective_stop.reason
+        self.protective_stop.reset()
+        self.hold_position()
+        return reason
+
+    def hold_position(self) -> None:
+        """Brake where the arm is: the servos' position targets jump to the joint positions,
+        dropping the pre-load the velocity loop had built up (protective stop, reset)."""
+        self.data.act[self._act_adr] = self.data.qpos[self.qpos_adr]
+        self.velocity_loop.reset()
 
     # --- observations ------------------------------------------------------------------------
     def joint_positions(self) -> np.ndarray:

@@ -1,0 +1,196 @@
+"""The arm driver as a separate process, driven the way a user drives it: the CLI."""
+
+import math
+import signal
+import time
+
+import pytest
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, Float64MultiArray
+
+from conftest import tactile_arm_cmd
+from ros_probe import GraphProbe
+from tactile_arm.ros.qos import LATCHED
+
+pytestmark = pytest.mark.process
+COMMANDS = '/joint_velocity_controller/commands'
+UP = 40.0   # s: discovery and start-up under load on a 2-core machine
+
+
+def _start_driver(procs, *params):
+    cmd = tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args']
+    for p in params:
+        cmd += ['-p', p]
+    return procs.start(cmd, name='arm_driver')
+
+
+def _diag_values(msgs, name):
+    for msg in reversed(msgs):
+        for st in msg.status:
+            if st.name == name:
+                return {kv.key: kv.value for kv in st.values}, st
+    return None, None
+
+
+def test_echo_joint_states_and_clock_then_command_a_motion(procs):
+    driver = _start_driver(procs)
+    echo = procs.run(tactile_arm_cmd() + ['topic', 'echo', '/joint_states', '--once',
+                                          '--timeout', str(UP)], timeout=UP + 20)
+    assert echo.returncode == 0, echo.stderr
+    msg = yaml.safe_load(echo.stdout.split('---')[0])
+    assert msg['name'][0] == 'shoulder_pan_joint' and len(msg['position']) == 6
+    assert msg['position'][1] == pytest.approx(-1.590, abs=1e-3)
+    clock = procs.run(tactile_arm_cmd() + ['topic', 'echo', '/clock', '--once', '--field',
+                                           'clock.sec', '--timeout', str(UP)], timeout=UP + 20)
+    assert clock.returncode == 0, clock.stderr
+    assert int(clock.stdout.split('---')[0].strip()) >= 0
+
+    # command joint 1 away from the fixture for 1.5 s at 100 Hz, as a user would
+    pub = procs.start(tactile_arm_cmd() + ['topic', 'pub', COMMANDS,
+                                           'std_msgs/msg/Float64MultiArray',
+                                           '{data: [-0.3, 0, 0, 0, 0, 0]}', '-r', '100',
+                                           '-t', '150'], name='pub')
+    assert pub.wait(UP + 20) == 0, procs.log(pub)
+    after = procs.run(tactile_arm_cmd() + ['topic', 'echo', '/joint_states', '--once',
+                                           '--field', 'position[0]', '--timeout', str(UP)],
+                      timeout=UP + 20)
+    q1 = float(after.stdout.split('---')[0].strip())
+    assert q1 < -0.2, f'joint 1 did not follow the command: q1={q1}'
+    assert driver.poll() is None
+    assert procs.stop(driver, signal.SIGTERM) == 0, procs.log(driver)
+
+
+def test_protective_stop_latches_ignores_commands_and_resets_by_service(procs):
+    driver = _start_driver(procs, 'link:=stiff', 'max_contact_force_N:=20.0')
+    with GraphProbe() as probe:
+        stop = []
+        probe.node.create_subscription(Bool, '/arm_driver/protective_stop', stop.append, LATCHED)
+        states = probe.collect(JointState, '/joint_states')
+        pub = probe.publisher(Float64MultiArray, COMMANDS)
+        assert probe.spin_until(lambda: states and stop, UP), procs.log(driver)
+        assert stop[-1].data is False
+        deadline = time.monotonic() + UP
+        while not stop[-1].data and time.monotonic() < deadline:   # toward the fixture
+            pub.publish(Float64MultiArray(data=[0.3, 0.0, 0.0, 0.0, 0.0, 0.0]))
+            probe.spin_for(0.005)
+        assert stop[-1].data is True, 'the protective stop did not latch'
+        q_latched = states[-1].position[0]
+        for _ in range(100):                          # commands are ignored while latched
+            pub.publish(Float64MultiArray(data=[0.3, 0.0, 0.0, 0.0, 0.0, 0.0]))
+            probe.spin_for(0.005)
+        assert states[-1].position[0] == pytest.approx(q_latched, abs=2e-3)
+    reset = procs.run(tactile_arm_cmd() + ['service', 'call', '/arm_driver/reset_protective_stop',
+                                           'std_srvs/srv/Trigger'], timeout=UP + 20)
+    assert reset.returncode == 0, reset.stderr
+    answer = yaml.safe_load(reset.stdout)
+    assert answer['success'] is True and 'contact force' in answer['message']
+    echo = procs.run(tactile_arm_cmd() + ['topic', 'echo', '/arm_driver/protective_stop',
+                                          '--once', '--field', 'data', '--timeout', str(UP)],
+                     timeout=UP + 20)
+    assert echo.stdout.split('---')[0].strip() == 'False'
+    assert driver.poll() is None
+
+
+def test_bad_commands_are_refused_and_counted(procs):
+    driver = _start_driver(procs, 'diagnostics_period_s:=0.2')
+    with GraphProbe() as probe:
+        diags = probe.collect(DiagnosticArray, '/diagnostics')
+        states = probe.collect(JointState, '/joint_states')
+        pub = probe.publisher(Float64MultiArray, COMMANDS)
+        assert probe.spin_until(lambda: states and diags, UP), procs.log(driver)
+        assert probe.spin_until(lambda: pub.get_subscription_count() > 0, UP)
+        q0 = list(states[-1].position)
+        for _ in range(20):
+            pub.publish(Float64MultiArray(data=[0.5, 0.0, 0.0]))                  # too short
+            pub.publish(Float64MultiArray(data=[math.nan, 0.0, 0.0, 0.0, 0.0, 0.0]))
+            pub.publish(Float64MultiArray(data=[math.inf, 0.0, 0.0, 0.0, 0.0, 0.0]))
+            probe.spin_for(0.01)
+
+        def counted():
+            values, _ = _diag_values(diags, 'arm_driver: commands')
+            return values and int(values['wrong_length']) >= 20 and \
+                int(values['non_finite']) >= 40
+        assert probe.spin_until(counted, UP), _diag_values(diags, 'arm_driver: commands')
+        values, status = _diag_values(diags, 'arm_driver: commands')
+        assert status.level == status.WARN
+        assert int(values['accepted']) == 0
+        assert states[-1].position == pytest.approx(q0, abs=1e-6)   # nothing moved
+    assert driver.poll() is None
+    assert 'refused' in procs.log(driver)
+
+
+def test_bad_parameters_are_refused_with_a_reason(procs):
+    bad = procs.run(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
+                                         'physics_rate_hz:=-5.0'], timeout=UP + 20)
+    assert bad.returncode == 2
+    assert 'physics_rate_hz' in bad.stdout + bad.stderr
+    wrong = procs.run(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
+                                           'scenario:=mars'], timeout=UP + 20)
+    assert wrong.returncode == 2
+    assert 'mars' in wrong.stdout + wrong.stderr and 'not one of' in wrong.stdout + wrong.stderr
+
+    driver = _start_driver(procs)
+    ok = procs.run(tactile_arm_cmd() + ['param', 'set', '/arm_driver', 'max_contact_force_N',
+                                        '50.0'], timeout=UP + 20)
+    assert ok.returncode == 0, ok.stderr
+    refused = procs.run(tactile_arm_cmd() + ['param', 'set', '/arm_driver',
+                                             'max_contact_force_N', '-5.0'], timeout=UP + 20)
+    assert refused.returncode == 1
+    assert 'max_contact_force_N' in refused.stderr
+    ro = procs.run(tactile_arm_cmd() + ['param', 'set', '/arm_driver', 'scenario',
+                                        'whole_arm_4dof'], timeout=UP + 20)
+    assert ro.returncode == 1 and 'read-only' in ro.stderr
+    got = procs.run(tactile_arm_cmd() + ['param', 'get', '/arm_driver', 'max_contact_force_N'],
+                    timeout=UP + 20)
+    assert float(got.stdout.strip()) == 50.0
+    assert driver.poll() is None
+
+
+def _lockstep_run(procs, steps: int):
+    """Lockstep driver + a state-feedback commander in this process; returns the states."""
+    driver = _start_driver(procs, 'mode:=lockstep', 'lockstep_steps_per_command:=2',
+                           'lockstep_timeout_s:=5.0')
+    with GraphProbe() as probe:
+        states = []
+        pub = probe.publisher(Float64MultiArray, COMMANDS, depth=100)
+
+        def on_state(msg):
+            stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+            if states and stamp <= states[-1][:2]:
+                return                   # the state announced again while waiting
+            states.append(stamp + (tuple(msg.position), tuple(msg.velocity)))
+            if len(states) % 2 == 1:     # one command per 2 steps, a function of the state
+                q1, qd1 = msg.position[0], msg.velocity[0]
+                pub.publish(Float64MultiArray(
+                    data=[0.25 - 0.5 * q1 - 0.01 * qd1, 0.0, 0.0, 0.0, 0.0, 0.0]))
+        probe.node.create_subscription(JointState, '/joint_states', on_state, 100)
+        assert probe.spin_until(lambda: len(states) >= steps, 120.0), \
+            f'{len(states)} states; ' + procs.log(driver)[-2000:]
+    procs.stop(driver)
+    return states[:steps]
+
+
+def test_lockstep_runs_are_bit_identical(procs):
+    first = _lockstep_run(procs, 600)
+    second = _lockstep_run(procs, 600)
+    assert first[-1][2][0] > 0.02          # the commander moved joint 1
+    assert first[0][:2] == (0, 0) and second[0][:2] == (0, 0)   # both start at t = 0
+    for a, b in zip(first, second):
+        assert a == b, f'runs differ at sim time {a[:2]}'
+
+
+def test_clock_and_sim_time_advance_in_real_time(procs):
+    driver = _start_driver(procs)
+    with GraphProbe() as probe:
+        clocks = probe.collect(Clock, '/clock')
+        assert probe.spin_until(lambda: len(clocks) > 10, UP), procs.log(driver)
+        t0 = time.monotonic()
+        c0 = clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9
+        probe.spin_for(3.0)
+        c1 = clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9
+        rtf = (c1 - c0) / (time.monotonic() - t0)
+    # real-time paced: never faster than the wall clock; slower only when the machine is busy
+    assert 0.5 < rtf < 1.05

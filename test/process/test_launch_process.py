@@ -1,0 +1,67 @@
+"""tactile-arm launch: separate processes, prefixed logs, clean stop, a dead node named."""
+
+import os
+import signal
+import time
+
+import pytest
+from sensor_msgs.msg import JointState
+
+from conftest import tactile_arm_cmd
+from ros_probe import GraphProbe
+
+pytestmark = pytest.mark.process
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with open(f'/proc/{pid}/stat') as fh:     # a zombie is not alive
+        return fh.read().rsplit(')', 1)[1].split()[0] != 'Z'
+
+
+def _child_pids(pid: int):
+    out = []
+    for entry in os.listdir('/proc'):
+        if entry.isdigit():
+            try:
+                with open(f'/proc/{entry}/stat') as fh:
+                    if int(fh.read().rsplit(')', 1)[1].split()[1]) == pid:
+                        out.append(int(entry))
+            except (FileNotFoundError, ProcessLookupError):
+                pass
+    return out
+
+
+def test_launch_starts_the_scenario_and_stops_it_cleanly_on_sigterm(procs):
+    launch = procs.start(tactile_arm_cmd() + ['launch', 'ur5e_taclink', 'link:=stiff'],
+                         name='launch')
+    with GraphProbe() as probe:
+        states = probe.collect(JointState, '/joint_states')
+        assert probe.spin_until(lambda: len(states) > 5, 40.0), procs.log(launch)
+    children = _child_pids(launch.pid)
+    assert children, 'launch has no child processes'
+    os.kill(launch.pid, signal.SIGTERM)
+    assert launch.wait(20) == 0, procs.log(launch)
+    log = procs.log(launch)
+    assert '[arm_driver] ' in log and 'ur5e_stifflink' in log   # prefixed, with its params
+    assert '[launch] stopped arm_driver' in log
+    time.sleep(0.2)
+    assert not [p for p in children if _pid_alive(p)], 'a launched process outlived launch'
+
+
+def test_launch_exits_non_zero_naming_the_node_that_dies(procs):
+    out = procs.run(tactile_arm_cmd() + ['launch', 'ur5e_taclink', '--set',
+                                         'arm_driver.physics_rate_hz=-1.0'], timeout=60)
+    assert out.returncode == 1
+    assert 'node arm_driver died with exit code 2' in out.stderr
+    assert 'physics_rate_hz' in out.stdout
+
+
+def test_launch_refuses_unknown_scenarios_and_arguments(procs):
+    out = procs.run(tactile_arm_cmd() + ['launch', 'nowhere'], timeout=30)
+    assert out.returncode == 2 and 'nowhere' in out.stderr
+    out = procs.run(tactile_arm_cmd() + ['launch', 'ur5e_taclink', 'colour:=red'], timeout=30)
+    assert out.returncode == 2 and 'unknown launch arguments' in out.stderr

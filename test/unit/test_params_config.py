@@ -1,0 +1,61 @@
+"""Parameter specs, validation, and the config/ files against their specs."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from tactile_arm.cli.param import NODE_SPECS, node_specs
+from tactile_arm.params import ParamSpec, validate, validate_all
+from tactile_arm.sim.driver_config import ARM_DRIVER_PARAMS, world_config
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_validate_gives_a_reason_for_each_kind_of_bad_value():
+    rate = ParamSpec('rate', 1.0, 'a rate', min_value=0.5, max_value=2.0)
+    assert validate(rate, 1.5) is None
+    assert 'below its minimum' in validate(rate, 0.1)
+    assert 'above its maximum' in validate(rate, 3.0)
+    assert 'finite' in validate(rate, float('nan'))
+    assert 'number' in validate(rate, 'fast')
+    mode = ParamSpec('mode', 'a', 'a mode', choices=('a', 'b'))
+    assert 'not one of' in validate(mode, 'c')
+    flag = ParamSpec('flag', True, 'a flag')
+    assert 'bool' in validate(flag, 1)
+    count = ParamSpec('count', 2, 'a count', min_value=1)
+    assert 'integer' in validate(count, 2.5)
+    gains = ParamSpec('gains', [1.0, 2.0], 'gains', min_value=0.0, length=2)
+    assert 'needs 2 values' in validate(gains, [1.0])
+    assert 'finite numbers' in validate(gains, [1.0, float('inf')])
+    assert validate(gains, [0.5, 0.7]) is None
+
+
+def test_every_config_file_matches_its_node_specs():
+    seen = set()
+    for path in sorted((ROOT / 'config').glob('*.yaml')):
+        doc = yaml.safe_load(path.read_text())
+        for node, body in doc.items():
+            if not isinstance(body, dict) or 'ros__parameters' not in body:
+                continue
+            if node not in NODE_SPECS:
+                continue
+            seen.add(node)
+            specs = node_specs(node)
+            values = body['ros__parameters']
+            problems = validate_all(specs, values)
+            assert not problems, f'{path.name}: {problems}'
+            floats = [s.name for s in specs if s.kind is float and s.name in values]
+            for name in floats:   # rcl refuses an integer for a double parameter
+                assert isinstance(values[name], float), f'{path.name}: write {name} as a float'
+    assert 'arm_driver' in seen
+
+
+def test_arm_driver_defaults_build_a_world_config():
+    values = {s.name: s.default for s in ARM_DRIVER_PARAMS}
+    cfg = world_config(values)
+    assert cfg.timestep == pytest.approx(0.001)
+    assert cfg.scenario == 'ur5e_taclink'
+    for spec in ARM_DRIVER_PARAMS:
+        assert validate(spec, spec.default) is None, spec.name
+        assert spec.description

@@ -1,0 +1,186 @@
+"""The sim layer without ROS: models, kinematics, velocity loop, protective stop, contacts."""
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from tactile_arm.sim import mjcf_gen
+from tactile_arm.sim.velocity_loop import (
+    ProtectiveStop, ProtectiveStopConfig, VelocityLoop, VelocityLoopConfig)
+from tactile_arm.sim.world import ArmWorld, WorldConfig
+from tactile_arm.taclink.geometry import BarrelGeometry
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_committed_models_are_what_the_generator_writes():
+    for name, text in mjcf_gen.generated_models().items():
+        committed = (ROOT / 'models' / f'{name}.xml').read_text()
+        assert committed == text, f'models/{name}.xml is stale: python -m ' \
+                                  'tactile_arm.sim.mjcf_gen models'
+
+
+def _dh_fk(q):
+    """Standard DH forward kinematics of the UR5e, independent of MuJoCo."""
+    t = np.eye(4)
+    for (a, d, alpha), qi in zip(mjcf_gen.UR5E_DH, q):
+        ct, st, ca, sa = math.cos(qi), math.sin(qi), math.cos(alpha), math.sin(alpha)
+        t = t @ np.array([[ct, -st * ca, st * sa, a * ct],
+                          [st, ct * ca, -ct * sa, a * st],
+                          [0.0, sa, ca, d],
+                          [0.0, 0.0, 0.0, 1.0]])
+    return t
+
+
+def test_ur5e_chain_matches_the_published_dh_parameters():
+    world = ArmWorld(WorldConfig(link='stiff'))
+    m, d = world.model, world.data
+    rng = np.random.default_rng(3)
+    site = m.site('tool0').id
+    for _ in range(20):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        d.qpos[world.qpos_adr] = q
+        mujoco.mj_kinematics(m, d)
+        expected = _dh_fk(q)
+        np.testing.assert_allclose(d.site_xpos[site], expected[:3, 3], atol=1e-9)
+        np.testing.assert_allclose(d.site_xmat[site].reshape(3, 3), expected[:3, :3], atol=1e-9)
+
+
+def test_ur5e_link_masses_are_the_published_ones():
+    world = ArmWorld(WorldConfig(link='stiff'))
+    masses = [world.model.body(f'link{i + 1}').mass[0] for i in range(6)]
+    np.testing.assert_allclose(masses, mjcf_gen.UR5E_MASS, rtol=1e-9)
+
+
+def test_start_pose_puts_the_taclink_axis_at_the_moment_arm():
+    q = mjcf_gen.ur5e_start_pose()
+    origin, rot = mjcf_gen._tool0(q)
+    assert rot[2, 2] == pytest.approx(-1.0, abs=1e-9)          # hanging straight down
+    assert math.hypot(origin[0], origin[1]) == pytest.approx(mjcf_gen.MOMENT_ARM_LF, abs=1e-9)
+
+
+def _press(world, speed, seconds):
+    for k in range(int(seconds / world.model.opt.timestep)):
+        if k % 2 == 0:
+            world.command_velocity([speed] + [0.0] * (world.n - 1))
+        world.step()
+
+
+def test_soft_link_meets_the_gauge_with_moment_arm_l_f():
+    world = ArmWorld(WorldConfig(max_contact_force_N=1000.0))
+    _press(world, 0.1, 1.1)
+    gauge = world.gauge_force()
+    force_on_arm, point = world.contact_summary()
+    assert np.linalg.norm(gauge) > 0.3
+    np.testing.assert_allclose(gauge, -force_on_arm, atol=1e-9)   # action = reaction
+    # moment of the contact force about joint 1 (the world z axis) over the force magnitude
+    tangential = np.array([-point[1], point[0], 0.0]) / math.hypot(point[0], point[1])
+    moment_z = np.cross(point, gauge)[2]
+    assert abs(moment_z) / abs(gauge @ tangential) == pytest.approx(0.5, abs=0.01)
+    depth = world.skin_displacements()
+    assert np.linalg.norm(depth, axis=1).max() > 0.005
+
+
+def test_skin_depth_is_bounded_by_the_bone():
+    world = ArmWorld(WorldConfig(max_contact_force_N=1000.0))
+    _press(world, 0.2, 1.2)
+    geom = BarrelGeometry()
+    depth = np.linalg.norm(world.skin_displacements(), axis=1)
+    assert depth.max() <= geom.max_depth().max() + 0.0015   # the limit is a soft constraint
+    assert depth.max() > 0.02
+
+
+def test_protective_stop_latches_and_holds_until_reset():
+    world = ArmWorld(WorldConfig(link='stiff', max_contact_force_N=30.0))
+    _press(world, 0.2, 0.8)
+    assert world.protective_stop.latched
+    assert 'contact force' in world.protective_stop.reason
+    q_stop = world.joint_positions()[0]
+    _press(world, 0.2, 0.3)                      # commands are ignored while latched
+    assert world.joint_positions()[0] == pytest.approx(q_stop, abs=2e-3)
+    assert 'contact force' in world.reset_protective_stop()
+    _press(world, -0.2, 0.3)
+    assert world.joint_positions()[0] < q_stop - 0.02
+
+
+def test_commands_are_tracked_with_lag_and_stale_commands_hold_zero():
+    world = ArmWorld(WorldConfig(link='stiff'))
+    _press(world, 0.2, 0.2)
+    assert world.joint_velocities()[0] == pytest.approx(0.2, abs=0.01)
+    for _ in range(200):                          # no command for 200 ms > 50 ms timeout
+        world.step()
+    assert world.velocity_loop.stale
+    assert abs(world.joint_velocities()[0]) < 1e-3
+
+
+def test_same_inputs_give_bit_identical_runs():
+    runs = []
+    for _ in range(2):
+        world = ArmWorld(WorldConfig())
+        _press(world, 0.15, 0.8)
+        runs.append(world.data.qpos.copy())
+    assert np.array_equal(runs[0], runs[1])
+
+
+def test_whole_arm_probe_presses_the_upper_arm_patch():
+    world = ArmWorld(WorldConfig(scenario='whole_arm_4dof'))
+    world.set_probe_target([0.15, 0.0, 1.05])
+    for _ in range(1500):
+        world.command_velocity([0.0] * 4)
+        world.step()
+    points, forces = world.patch_contacts('upper_arm')
+    assert len(points) == 1
+    assert points[0][2] == pytest.approx(0.06, abs=0.002)        # on the 60 mm skin
+    assert forces[0][2] < -2.0                                  # pressing inward (-z)
+    assert world.patch_contacts('forearm')[0].shape == (0, 3)
+    assert abs(world.joint_positions()[0] - math.pi / 2) < 0.01  # the servo holds the arm
+
+
+def test_velocity_loop_delay_limits_and_lag():
+    cfg = VelocityLoopConfig(max_velocity=(1.0,), max_acceleration=(10.0,), lag_s=0.0,
+                             delay_s=0.004, command_timeout_s=0.05)
+    loop = VelocityLoop(cfg)
+    dt = 0.001
+    refs = []
+    for k in range(1, 200):
+        if k % 2 == 1:
+            loop.command([5.0], (k - 1) * dt)
+        refs.append(loop.update(k * dt, dt)[0])
+    assert refs[2] == 0.0                        # still inside the 4 ms delay
+    assert refs[3] == pytest.approx(0.01)        # active at 4 ms, rate limited at a_max * dt
+    assert max(refs) == pytest.approx(1.0)       # clamped to v_max
+    lagged = VelocityLoop(VelocityLoopConfig(max_velocity=(1.0,), max_acceleration=(1e6,),
+                                             lag_s=0.02, delay_s=0.0, command_timeout_s=1.0))
+    lagged.command([0.5], 0.0)
+    ref = [lagged.update(k * dt, dt)[0] for k in range(1, 21)]
+    assert ref[-1] == pytest.approx(0.5 * (1 - math.exp(-1.0)), rel=1e-6)  # one time constant
+
+
+def test_velocity_loop_refuses_bad_config():
+    with pytest.raises(ValueError):
+        VelocityLoopConfig(max_velocity=(1.0, 1.0), max_acceleration=(1.0,))
+    with pytest.raises(ValueError):
+        VelocityLoopConfig(max_velocity=(-1.0,), max_acceleration=(1.0,))
+
+
+def test_protective_stop_on_servo_torque():
+    stop = ProtectiveStop(ProtectiveStopConfig(max_contact_force_N=100.0,
+                                               max_joint_torque_Nm=(10.0, 5.0)))
+    assert not stop.check(1.0, np.array([9.0, 4.0]), 0.1)
+    assert stop.check(1.0, np.array([0.0, -6.0]), 0.2)
+    assert 'joint 1' in stop.reason
+    stop.reset()
+    assert not stop.latched
+
+
+def test_unknown_scenario_and_link_are_refused():
+    with pytest.raises(ValueError, match='unknown scenario'):
+        ArmWorld(WorldConfig(scenario='nope'))
+    with pytest.raises(ValueError, match='no link'):
+        ArmWorld(WorldConfig(scenario='whole_arm_4dof', link='stiff'))
+    world = ArmWorld(WorldConfig(link='stiff'))
+    with pytest.raises(ValueError, match='expected 6'):
+        world.command_velocity([0.0, 0.0])
