@@ -1,0 +1,457 @@
+"""Geometric inverse: nodal depths of the TacLink skin from both cameras' marker blobs.
+
+Both cameras sit on the barrel axis and look along it; a marker moves along its node's inward
+radial line (``geometry.py``), so it stays on its azimuth "spoke": in the image it slides along
+a fixed ray from the principal point towards the centre, and its off-axis angle theta
+(back-projected through the fisheye model) gives its depth once its ring is known:
+
+    depth = r_i - a_i tan(theta)        (the ray meets the radial line; r_i the marker's rest
+                                         radius, a_i its axial distance from the camera)
+
+Association. On one spoke of one camera the detected blobs, ordered by decreasing theta, are
+the visible markers in order of distance from the camera. The skin is opaque: an indented
+marker (the "crest") hides the rings behind it whose angle it undercuts (renderer.py). With B
+blobs for n rings in the field, a hypothesis chooses which n - B rings are hidden (one block
+behind one crest: n + 1 placements; or two blocks, for two indentations on one azimuth) and
+gives the blobs in order to the other rings. It needs every blob on its ring's segment
+between rest and bone, and pays for hidden rings that their crest cannot hide (lost markers:
+merged or missed blobs), for a second block, and slightly for the depth it implies. A
+nearest-neighbour match to the rest markers is the fallback hypothesis. The two cameras'
+hypotheses are chosen jointly per spoke, paying for disagreement on the rings both see. A
+spoke whose n blobs all lie on their own rings' segments takes them directly (fast path);
+only the others are evaluated, all at once as small arrays.
+
+Fusion. Where both cameras see a node their depths are averaged by precision if they agree,
+else the smaller is kept (a wrongly associated blob implies too deep a marker). A node that no
+camera sees takes the weighted mean of its observed neighbours.
+"""
+
+from dataclasses import dataclass
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+
+from tactile_arm.taclink.camera import FisheyeCamera, taclink_cameras
+from tactile_arm.taclink.detector import Blobs
+from tactile_arm.taclink.geometry import BarrelGeometry
+from tactile_arm.taclink.renderer import RenderConfig
+
+_BIG = 1e9
+_LUT_SIZE = 16384
+_TWO_BLOCK_KEEP = 3        # two-block hypotheses per spoke kept for the joint choice
+
+
+@dataclass(frozen=True)
+class InverseConfig:
+    """Association and fusion of the geometric inverse."""
+
+    field_fraction: float = RenderConfig.field_fraction      # of the length, per camera
+    occlusion_margin_px: float = RenderConfig.occlusion_margin_px
+    spoke_gate_px: float = 2.5           # max tangential offset of a blob from its spoke
+    theta_tolerance_px: float = 1.2      # slack of the rest-to-bone segments at rest
+    bone_tolerance_px: float = 3.0       # slack at the bone (merged blobs overshoot it)
+    rest_gate_px: float = 1.5            # nearest-neighbour fallback gate
+    agree_tolerance: float = 0.003       # m, two cameras' depths closer than this are fused
+    centroid_sigma_px: float = 0.15      # blob centroid noise, weights the fusion
+    disagreement_per_mm: float = 1.0     # cost of the cameras' disagreement on a ring
+    prior_per_mm: float = 0.05           # cost of the depth a hypothesis implies
+    lost_marker_cost: float = 8.0        # cost of a ring neither seen nor hidden
+    fallback_cost: float = 20.0          # cost of the nearest-neighbour fallback
+    extra_block_cost: float = 2.0        # cost of a second hidden block on one spoke
+    retry_cost: float = 4.0              # joint cost above which two blocks are tried
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.field_fraction <= 1.0:
+            raise ValueError('field_fraction must be in (0, 1]')
+        for name in ('spoke_gate_px', 'theta_tolerance_px', 'bone_tolerance_px',
+                     'rest_gate_px', 'agree_tolerance', 'centroid_sigma_px'):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f'{name} must be positive')
+        for name in ('occlusion_margin_px', 'disagreement_per_mm', 'prior_per_mm',
+                     'lost_marker_cost', 'fallback_cost', 'extra_block_cost', 'retry_cost'):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f'{name} must be >= 0')
+
+
+def _hypothesis_tables(n: int) -> Tuple[Tuple[np.ndarray, ...], Tuple[np.ndarray, ...]]:
+    """Association hypotheses for n rings in a field, per number h of hidden rings.
+
+    A hypothesis is a mask of hidden ring positions (nearest first); the visible rings take
+    the blobs in order. Two families: one hidden block starting at 0 .. n (n + 1 slots, those
+    past n - h invalid), and two blocks separated by at least one visible ring. Per family
+    and (h, slot): hidden mask (n,), blob of each ring, crest column of each ring (0: none,
+    else 1 + the blob in front of it) and validity.
+    """
+    single, double = [], []
+    for h in range(n + 1):
+        one = []
+        for p in range(n + 1):
+            mask = np.zeros(n, dtype=bool)
+            mask[p:p + h] = True
+            one.append((mask, p <= n - h and (h > 0 or p == n)))
+        two = []
+        for h1 in range(1, h):
+            for p1 in range(n):
+                for p2 in range(p1 + h1 + 1, n - (h - h1) + 1):
+                    mask = np.zeros(n, dtype=bool)
+                    mask[p1:p1 + h1] = True
+                    mask[p2:p2 + h - h1] = True
+                    two.append((mask, True))
+        single.append(one)
+        double.append(two)
+
+    def pack(family: list) -> Tuple[np.ndarray, ...]:
+        slots = max(_TWO_BLOCK_KEEP, max(len(f) for f in family))
+        hidden = np.zeros((n + 1, slots, n), dtype=bool)
+        valid = np.zeros((n + 1, slots), dtype=bool)
+        for h, configs in enumerate(family):
+            for slot, (mask, ok) in enumerate(configs):
+                hidden[h, slot] = mask
+                valid[h, slot] = ok
+        visible_before = np.cumsum(~hidden, axis=2) - (~hidden)
+        return hidden, np.minimum(visible_before, n - 1), visible_before, valid
+
+    return pack(single), pack(double)
+
+
+class GeometricInverse:
+    """Nodal depths (N,) from the blobs of both cameras, by the known camera rays."""
+
+    def __init__(self, geometry: Optional[BarrelGeometry] = None,
+                 cameras: Optional[Sequence[FisheyeCamera]] = None,
+                 config: Optional[InverseConfig] = None) -> None:
+        self.geometry = g = geometry or BarrelGeometry()
+        self.cameras = tuple(cameras) if cameras is not None else taclink_cameras(g)
+        if len(self.cameras) != 2:
+            raise ValueError('the TacLink has two cameras')
+        self.config = c = config or InverseConfig()
+        n_rings, n_spokes = g.n_rings, g.n_per_ring
+        self.n_spokes = n_spokes
+        rest = g.marker_rest_positions()
+        radius = np.hypot(rest[:, 0], rest[:, 1]).reshape(n_rings, n_spokes)
+        max_depth = g.max_depth().reshape(n_rings, n_spokes)
+        orders, per_cam = [], []
+        luts = []
+        for i, cam in enumerate(self.cameras):
+            pos, axis = cam.position, cam.axis
+            if np.hypot(pos[0], pos[1]) > 1e-9 or abs(abs(axis[2]) - 1.0) > 1e-9:
+                raise ValueError('the geometric inverse needs cameras on the barrel axis')
+            axial = ((rest - pos) @ axis).reshape(n_rings, n_spokes)
+            order = np.argsort(axial[:, 0])
+            order = order[axial[order, 0] <= c.field_fraction * g.length + 1e-9]
+            orders.append(order)
+            k = cam.intrinsics
+            f = 0.5 * (k.fx + k.fy)
+            # (K, n) over spokes x rings in field, nearest ring first.
+            r_, a_, m_ = radius[order].T, axial[order].T, max_depth[order].T
+            t_rest = np.arctan2(r_, a_)
+            eps = 1e-6
+            mag = (k.distort(t_rest + eps) - k.distort(t_rest - eps)) / (2.0 * eps)
+            sigma = a_ / np.cos(t_rest) ** 2 * c.centroid_sigma_px / (f * mag)
+            per_cam.append(dict(radius=r_, axial=a_, max_depth=m_, theta_rest=t_rest,
+                                theta_bone=np.arctan2(r_ - m_, a_), sigma=sigma, f=f))
+            # Lookup table theta_d -> theta over the field (and a margin past it).
+            theta_top = float(t_rest.max()) + 0.1
+            if theta_top > k.theta_max:
+                raise ValueError(f'the lens of {cam.name} is not monotonic over the field')
+            top = float(k.distort(theta_top))
+            luts.append((k.undistort(np.linspace(0.0, top, _LUT_SIZE)), (_LUT_SIZE - 1) / top))
+        if orders[0].size != orders[1].size:
+            raise ValueError('both cameras need the same number of rings in their field')
+        self.ring_orders = tuple(orders)
+        self.n = n = int(orders[0].size)
+
+        def stack(key: str) -> np.ndarray:
+            return np.concatenate([per_cam[0][key], per_cam[1][key]], axis=0)
+
+        # Virtual spokes s = camera * K + spoke: all (2K, n) arrays.
+        self._radius = stack('radius')
+        self._axial = stack('axial')
+        self._max_depth = stack('max_depth')
+        self._theta_rest = stack('theta_rest')
+        self._theta_bone = stack('theta_bone')
+        f_s = np.repeat([per_cam[0]['f'], per_cam[1]['f']], n_spokes)[:, None]
+        self._tol = c.theta_tolerance_px / f_s
+        self._bone_tol = c.bone_tolerance_px / f_s
+        self._margin = c.occlusion_margin_px / f_s
+        self._rest_gate = c.rest_gate_px / f_s
+        self._lut = luts
+        self._intr = np.array([[cam.intrinsics.cx, cam.intrinsics.cy, cam.intrinsics.fx,
+                                cam.intrinsics.fy] for cam in self.cameras])
+        # Optical azimuth psi -> link azimuth phi = sign psi + offset (the cameras look along
+        # the axis, so their optical x-y plane is the link's, maybe mirrored).
+        self._azimuth = []
+        for cam in self.cameras:
+            r2 = cam.rotation[:2, :2]
+            sign = float(np.sign(np.linalg.det(r2)))
+            self._azimuth.append((sign, float(np.arctan2(r2[1, 0], r2[0, 0]))
+                                  / (2.0 * np.pi / n_spokes)))
+        self._spoke_gate = [c.spoke_gate_px / (per_cam[i]['f'] * 2.0 * np.pi / n_spokes)
+                            for i in range(2)]
+        self._shared_lens = bool(
+            np.array_equal(self._intr[0], self._intr[1]) and luts[0][1] == luts[1][1]
+            and np.array_equal(luts[0][0], luts[1][0])
+            and abs(self._spoke_gate[0] - self._spoke_gate[1]) < 1e-15)
+        self._dphi = 2.0 * np.pi / n_spokes
+        # Rings both cameras see, as positions in each camera's order.
+        common = np.intersect1d(orders[0], orders[1])
+        self._overlap = tuple(np.array([int(np.flatnonzero(o == r)[0]) for r in common],
+                                       dtype=np.int64) for o in orders)
+        # Fusion weights per node (ring-major), inf sigma outside a camera's field.
+        self._weights = []
+        for i in range(2):
+            s = np.full((n_rings, n_spokes), np.inf)
+            s[orders[i]] = per_cam[i]['sigma'].T
+            self._weights.append((1.0 / s ** 2).ravel())
+        self._max_depth_nodes = g.max_depth()
+        self._tables = _hypothesis_tables(n)
+        self.last_fallback_spokes = 0
+
+    @property
+    def rest_angles(self) -> np.ndarray:
+        """Off-axis angles (2K, n) of the rest markers, nearest ring first.
+
+        Rows are virtual spokes: camera * K + azimuth index.
+        """
+        return self._theta_rest.copy()
+
+    # --- per frame ------------------------------------------------------------------------
+    def spoke_table(self, blobs: Sequence[Blobs]) -> Tuple[np.ndarray, np.ndarray]:
+        """Sort the blobs' off-axis angles by virtual spoke.
+
+        Returns T (2K, n), each row in decreasing order (NaN padded), and the blob count per
+        virtual spoke (2K,); blobs off every spoke are left out.
+        """
+        n_spokes, n = self.n_spokes, self.n
+        if self._shared_lens:
+            key, theta = self._spoke_keys_shared(blobs)
+        else:
+            key, theta = self._spoke_keys(blobs)
+        order = np.argsort(key)
+        theta = theta[order]
+        virtual = ((key[order] + theta) * 0.25 + 0.5).astype(np.int64)
+        counts = np.bincount(virtual, minlength=2 * n_spokes)
+        rank = np.arange(virtual.size) - (np.cumsum(counts) - counts)[virtual]
+        table = np.full((2 * n_spokes, n), np.nan)
+        keep = rank < n
+        table[virtual[keep], rank[keep]] = theta[keep]
+        return table, counts
+
+    def _spoke_keys_shared(self, blobs: Sequence[Blobs]) -> Tuple[np.ndarray, np.ndarray]:
+        """Compute the sort keys (virtual spoke * 4 - theta) and theta of all blobs at once.
+
+        Valid when both cameras have the same lens.
+        """
+        n_spokes = self.n_spokes
+        cx, cy, fx, fy = self._intr[0]
+        sizes = [len(b) for b in blobs]
+        uv = np.concatenate([b.centroids for b in blobs], axis=0)
+        xd = (uv[:, 0] - cx) * (1.0 / fx)
+        yd = (uv[:, 1] - cy) * (1.0 / fy)
+        theta_d = np.sqrt(xd * xd + yd * yd)
+        signs, offsets = zip(*self._azimuth)
+        spoke_f = np.arctan2(yd, xd) * np.repeat(np.array(signs) / self._dphi, sizes) \
+            + np.repeat(offsets, sizes)
+        spoke = np.rint(spoke_f)
+        on = np.abs(spoke_f - spoke) * theta_d <= self._spoke_gate[0]
+        lut, scale = self._lut[0]
+        idx = np.minimum(theta_d[on] * scale + 0.5, _LUT_SIZE - 1).astype(np.int64)
+        theta = lut.take(idx)
+        base = np.repeat(np.arange(len(blobs)) * n_spokes, sizes)[on]
+        return (spoke[on] % n_spokes + base) * 4.0 - theta, theta
+
+    def _spoke_keys(self, blobs: Sequence[Blobs]) -> Tuple[np.ndarray, np.ndarray]:
+        """Sort keys and theta of the blobs, one camera at a time."""
+        n_spokes = self.n_spokes
+        keys, thetas = [], []
+        for cam, b in enumerate(blobs):
+            cx, cy, fx, fy = self._intr[cam]
+            xd = (b.centroids[:, 0] - cx) * (1.0 / fx)
+            yd = (b.centroids[:, 1] - cy) * (1.0 / fy)
+            theta_d = np.sqrt(xd * xd + yd * yd)
+            # Link-frame azimuth in spoke units: optical azimuth, mirrored and turned.
+            sign, offset = self._azimuth[cam]
+            spoke_f = np.arctan2(yd, xd) * (sign / self._dphi) + offset
+            spoke = np.rint(spoke_f)
+            on = np.abs(spoke_f - spoke) * theta_d <= self._spoke_gate[cam]
+            # Nearest entry of a fine, uniform lookup table theta_d -> theta.
+            lut, scale = self._lut[cam]
+            idx = np.minimum(theta_d[on] * scale + 0.5, _LUT_SIZE - 1).astype(np.int64)
+            theta = lut.take(idx)
+            keys.append((spoke[on] % n_spokes + cam * n_spokes) * 4.0 - theta)
+            thetas.append(theta)
+        return np.concatenate(keys), np.concatenate(thetas)
+
+    def hypotheses(self, table: np.ndarray, counts: np.ndarray, rows: np.ndarray,
+                   two_blocks: bool = True) -> Tuple[np.ndarray, np.ndarray]:
+        """Association candidates of the virtual spokes ``rows``.
+
+        Returns the depths (S, C, n) per candidate and ring position (NaN: hidden or no
+        blob) and each candidate's cost (S, C): the n + 1 placements of one hidden block,
+        the cheapest placements of two blocks (two indentations on one azimuth; only with
+        ``two_blocks``) and the nearest-neighbour fallback (last).
+        """
+        c = self.config
+        n = self.n
+        table, counts = table[rows], counts[rows]
+        hidden_count = n - np.minimum(counts, n)
+        depth, cost = self._score(table, counts, rows, hidden_count, self._tables[0])
+        keep = _TWO_BLOCK_KEEP if two_blocks else 0
+        two_depth = np.full((rows.size, keep, n), np.nan)
+        two_cost = np.full((rows.size, keep), _BIG)
+        multi = np.flatnonzero(hidden_count >= 2) if two_blocks else np.zeros(0, np.int64)
+        if multi.size:
+            d2, c2 = self._score(table[multi], counts[multi], rows[multi],
+                                 hidden_count[multi], self._tables[1])
+            best = np.argpartition(c2, keep - 1, axis=1)[:, :keep]
+            pick = np.arange(multi.size)[:, None]
+            two_depth[multi] = d2[pick, best]
+            two_cost[multi] = c2[pick, best] + c.extra_block_cost
+        depth = np.concatenate([depth, two_depth], axis=1)
+        cost = np.concatenate([cost, two_cost], axis=1)
+        # Fallback, where no hypothesis beats it: each blob to its nearest rest ring within
+        # the gate.
+        fb = np.full(table.shape, np.nan)
+        stuck = np.flatnonzero(cost.min(axis=1) >= c.fallback_cost)
+        if stuck.size:
+            sub = rows[stuck]
+            t_rest = self._theta_rest[sub]
+            gap = np.abs(table[stuck][:, :, None] - t_rest[:, None, :])
+            gap[np.isnan(gap)] = np.inf
+            nearest = gap.argmin(axis=2)
+            near_ok = gap.min(axis=2) <= self._rest_gate[sub]
+            r_i, b_i = np.nonzero(near_ok)
+            ring = nearest[r_i, b_i]
+            r_rows = sub[r_i]
+            fb[stuck[r_i], ring] = np.minimum(np.maximum(
+                self._radius[r_rows, ring] - self._axial[r_rows, ring]
+                * np.tan(table[stuck[r_i], b_i]), 0.0), self._max_depth[r_rows, ring])
+        depth = np.concatenate([depth, fb[:, None, :]], axis=1)
+        cost = np.concatenate([cost, np.full((rows.size, 1), c.fallback_cost)], axis=1)
+        return depth, cost
+
+    def _associate(self, table: np.ndarray, counts: np.ndarray, spokes: np.ndarray,
+                   two_blocks: bool) -> Tuple[list, np.ndarray]:
+        """Choose both cameras' hypotheses jointly on the given azimuth spokes.
+
+        Returns each camera's chosen depths (spokes, n) and the joint cost per spoke.
+        """
+        n_spokes = self.n_spokes
+        m = spokes.size
+        rows = np.concatenate([spokes, spokes + n_spokes])
+        h_depth, h_cost = self.hypotheses(table, counts, rows, two_blocks)
+        ov0, ov1 = self._overlap
+        diff = np.abs(h_depth[:m][:, :, None, ov0] - h_depth[m:][:, None, :, ov1])
+        diff[np.isnan(diff)] = 0.0
+        total = self.config.disagreement_per_mm * 1e3 * diff.sum(axis=3) \
+            + h_cost[:m, :, None] + h_cost[m:, None, :]
+        h = total.shape[2]
+        flat = total.reshape(m, -1)
+        best = flat.argmin(axis=1)
+        i0, i1 = np.divmod(best, h)
+        self.last_fallback_spokes = int((i0 == h - 1).sum() + (i1 == h - 1).sum())
+        pick = np.arange(m)
+        return [h_depth[pick, i0], h_depth[pick + m, i1]], flat[pick, best]
+
+    def _score(self, table: np.ndarray, counts: np.ndarray, rows: np.ndarray,
+               hidden_count: np.ndarray, tables: Tuple[np.ndarray, ...]
+               ) -> Tuple[np.ndarray, np.ndarray]:
+        """Depths (S, H, n) and costs (S, H) of one family of hidden-ring masks."""
+        c = self.config
+        hidden_tab, blob_tab, crest_tab, valid_tab = tables
+        n = self.n
+        t_rest = self._theta_rest[rows][:, None, :]
+        t_bone = self._theta_bone[rows][:, None, :]
+        radius, axial = self._radius[rows], self._axial[rows]
+        tol = self._tol[rows][:, :, None]
+        bone_tol = self._bone_tol[rows][:, :, None]
+        hidden = hidden_tab[hidden_count]                                 # (S, H, n)
+        index = np.arange(rows.size)[:, None, None]
+        theta = table[index, blob_tab[hidden_count]]
+        on_segment = hidden | ((theta <= t_rest + tol) & (theta >= t_bone - bone_tol))
+        feasible = on_segment.all(axis=2) & valid_tab[hidden_count] & (counts <= n)[:, None]
+        depth = radius[:, None, :] - axial[:, None, :] * np.tan(theta)
+        depth = np.minimum(np.maximum(depth, 0.0), self._max_depth[rows][:, None, :])
+        depth[hidden] = np.nan
+        # A hidden ring must be behind its crest: the last blob before it (visible markers
+        # are in decreasing angle, so that blob has the lowest angle in front of it).
+        crest = np.concatenate([np.full((rows.size, 1), np.inf), table], axis=1)
+        crest = crest[index, crest_tab[hidden_count]] - self._margin[rows][:, :, None]
+        lost = hidden & (t_rest < crest - tol)
+        implied = np.where(hidden, 0.0, depth).sum(axis=2)
+        cost = c.prior_per_mm * 1e3 * implied + c.lost_marker_cost * lost.sum(axis=2)
+        cost[~feasible] = _BIG
+        return depth, cost
+
+    def nodal_depths(self, blobs: Sequence[Blobs]) -> Tuple[np.ndarray, np.ndarray]:
+        """Inward depth of every node (N,) and whether a camera observed it (N,)."""
+        g = self.geometry
+        n_spokes, n = self.n_spokes, self.n
+        table, counts = self.spoke_table(blobs)
+        # Fast path: a spoke whose n blobs each lie on their own ring's segment, in order.
+        depth = self._radius - self._axial * np.tan(table)
+        depth = np.minimum(np.maximum(depth, 0.0), self._max_depth)
+        simple = (counts == n) & np.all((table <= self._theta_rest + self._tol)
+                                        & (table >= self._theta_bone - self._bone_tol), axis=1)
+        hard = np.flatnonzero(~(simple[:n_spokes] & simple[n_spokes:]))
+        self.last_fallback_spokes = 0
+        if hard.size:
+            # One hidden block per spoke first; spokes that stay expensive (two indentations
+            # on one azimuth, say) try two blocks as well.
+            picked, total = self._associate(table, counts, hard, two_blocks=False)
+            retry = total > self.config.retry_cost
+            if retry.any():
+                picked_2, _ = self._associate(table, counts, hard[retry], two_blocks=True)
+                for cam in (0, 1):
+                    picked[cam][retry] = picked_2[cam]
+            for cam in (0, 1):
+                depth[hard + cam * n_spokes] = picked[cam]
+        grids = []
+        for cam in (0, 1):
+            grid = np.full((g.n_rings, n_spokes), np.nan)
+            grid[self.ring_orders[cam]] = depth[cam * n_spokes:(cam + 1) * n_spokes].T
+            grids.append(grid.ravel())
+        return self._fuse(grids[0], grids[1])
+
+    def _fuse(self, d0: np.ndarray, d1: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        f0, f1 = ~np.isnan(d0), ~np.isnan(d1)
+        w0 = np.where(f0, self._weights[0], 0.0)
+        w1 = np.where(f1, self._weights[1], 0.0)
+        z0, z1 = np.where(f0, d0, 0.0), np.where(f1, d1, 0.0)
+        both = f0 & f1
+        agree = np.abs(z0 - z1) <= self.config.agree_tolerance
+        weight = w0 + w1
+        mean = (w0 * z0 + w1 * z1) / np.where(weight > 0.0, weight, 1.0)
+        fused = np.where(both & ~agree, np.minimum(z0, z1), mean)
+        observed = f0 | f1
+        if not observed.all():
+            fused = self._fill_hidden(fused, observed)
+        return fused, observed
+
+    def _fill_hidden(self, fused: np.ndarray, observed: np.ndarray) -> np.ndarray:
+        """Fill the nodes no camera sees from their neighbours.
+
+        Each takes the weighted mean of its observed 8 neighbours (diagonals at half weight),
+        twice over, within the bone.
+        """
+        g = self.geometry
+        n_rings, n_spokes = g.n_rings, g.n_per_ring
+        value = np.zeros((n_rings + 2, n_spokes + 2))
+        known = np.zeros_like(value)
+        value[1:-1, 1:-1] = np.where(observed, fused, 0.0).reshape(n_rings, n_spokes)
+        known[1:-1, 1:-1] = observed.reshape(n_rings, n_spokes)
+        cap = self._max_depth_nodes.reshape(n_rings, n_spokes)
+        for _ in range(2):
+            for a in (value, known):          # wrap in azimuth
+                a[:, 0] = a[:, -2]
+                a[:, -1] = a[:, 1]
+            wv, wk = value * known, known
+            total = (wv[:-2, 1:-1] + wv[2:, 1:-1] + wv[1:-1, :-2] + wv[1:-1, 2:]
+                     + 0.5 * (wv[:-2, :-2] + wv[:-2, 2:] + wv[2:, :-2] + wv[2:, 2:]))
+            count = (wk[:-2, 1:-1] + wk[2:, 1:-1] + wk[1:-1, :-2] + wk[1:-1, 2:]
+                     + 0.5 * (wk[:-2, :-2] + wk[:-2, 2:] + wk[2:, :-2] + wk[2:, 2:]))
+            inner_known = known[1:-1, 1:-1]
+            fill = (inner_known == 0.0) & (count > 0.0)
+            value[1:-1, 1:-1][fill] = np.minimum(total[fill] / count[fill], cap[fill])
+            inner_known[fill] = 1.0
+        return value[1:-1, 1:-1].ravel().copy()
