@@ -74,6 +74,10 @@ class WorldConfig:
     protective_stop: bool = True
     max_contact_force_N: float = 100.0
     max_servo_torque_scale: float = 1.0   # servo torque limit = scale * the joint's limit
+    # Batch speed-up for the TacLink: only skin nodes in rings [r0, r1) and azimuth indices
+    # [a0, a1) keep their joints (and the membrane tendons between them); the others stay at
+    # rest as fixed bodies (still colliding, still rendered). None: the full skin.
+    skin_active_region: Optional[Tuple[int, int, int, int]] = None
 
 
 @dataclass
@@ -84,6 +88,46 @@ class Contact:
     force: np.ndarray
     arm_geom: str
     other_geom: str
+
+
+_REDUCED_CACHE: Dict[Tuple[str, Tuple[int, int, int, int]], mujoco.MjModel] = {}
+
+
+def _load_model(path: str, region: Optional[Tuple[int, int, int, int]],
+                prefix: str) -> mujoco.MjModel:
+    """The scenario's MJCF, optionally with the skin reduced to an active region.
+
+    The reduction edits the MJCF text (drops the joints of the inactive nodes, the membrane
+    tendons that touch them and their keyframe entries) and caches the compiled model.
+    """
+    if region is None or not prefix:
+        return mujoco.MjModel.from_xml_path(path)
+    key = (path, tuple(region))
+    if key not in _REDUCED_CACHE:
+        import re
+        from tactile_arm.taclink.geometry import BarrelGeometry
+        geom = BarrelGeometry()
+        r0, r1, a0, a1 = region
+        active = {r * geom.n_per_ring + a for r in range(r0, r1) for a in range(a0, a1)}
+        text = open(path).read()
+
+        def joint(m: 're.Match') -> str:
+            return m.group(0) if int(m.group(1)) in active else ''
+
+        def tendon(m: 're.Match') -> str:
+            return m.group(0) if {int(m.group(1)), int(m.group(2))} <= active else ''
+
+        text = re.sub(rf'<joint name="{prefix}(\d+)"[^>]*/>', joint, text)
+        text = re.sub(r'<fixed name="membrane_(\d+)_(\d+)".*?</fixed>', tendon, text)
+
+        def keyframe(m: 're.Match') -> str:
+            values = m.group(1).split()
+            n_arm = len(values) - geom.n_nodes
+            return 'qpos="' + ' '.join(values[:n_arm] + ['0'] * len(active)) + '"'
+
+        text = re.sub(r'qpos="([^"]*)"', keyframe, text, count=1)
+        _REDUCED_CACHE[key] = mujoco.MjModel.from_xml_string(text)
+    return _REDUCED_CACHE[key]
 
 
 class ArmWorld:
@@ -100,7 +144,8 @@ class ArmWorld:
         self.config = config
         self.spec = spec
         self.model_name = spec.models[config.link]
-        self.model = mujoco.MjModel.from_xml_path(str(model_path(self.model_name)))
+        self.model = _load_model(str(model_path(self.model_name)), config.skin_active_region,
+                                 spec.skin_node_prefix)
         self.model.opt.timestep = config.timestep
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -177,6 +222,7 @@ class ArmWorld:
         self.protective_stop.reset()
         self._probe_target = np.zeros(len(self._probe_act))
         self._contacts: Optional[List[Contact]] = None
+        self._contact_arrays = None
 
     @property
     def time(self) -> float:
@@ -203,10 +249,20 @@ class ArmWorld:
             d.ctrl[self._probe_act] = self._probe_target
         mujoco.mj_step(self.model, d)
         self._contacts = None
+        self._contact_arrays = None
         was_latched = self.protective_stop.latched
         if self.protective_stop.check(self.contact_force_magnitude(), self.servo_torque(),
                                       self.time) and not was_latched:
             self.hold_position()
+
+    def set_joint_positions(self, q: Sequence[float]) -> None:
+        """Teleport the arm (at rest) to ``q``, servo targets included (experiment set-up)."""
+        self.data.qpos[self.qpos_adr] = q
+        self.data.qvel[self.dof_adr] = 0.0
+        self.data.act[self._act_adr] = q
+        mujoco.mj_forward(self.model, self.data)
+        self._contacts = None
+        self._contact_arrays = None
 
     def reset_protective_stop(self) -> str:
         """Clear a latched stop (the UR's "unlock"); returns the reason it had latched."""
@@ -253,8 +309,14 @@ class ArmWorld:
         """Vectorised contacts on the arm: positions, forces on the arm (world), geom ids.
 
         With elliptic cones (the models' option) the constraint forces of a contact are its
-        contact-frame components (normal first), so no per-contact call is needed.
+        contact-frame components (normal first), so no per-contact call is needed. Computed
+        once per step.
         """
+        if self._contact_arrays is None:
+            self._contact_arrays = self._compute_arm_contact_arrays()
+        return self._contact_arrays
+
+    def _compute_arm_contact_arrays(self):
         d = self.data
         ncon = d.ncon
         if ncon == 0:

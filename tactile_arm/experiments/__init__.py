@@ -1,0 +1,1 @@
+"""Batch experiments over the algorithm modules (no ROS)."""
