@@ -14,13 +14,19 @@
       <geom contype="0" conaffinity="0" group="1" rgba="0.85 0.85 0.9 0.6"/>
     </default>
     <default class="skin_node">
-      <joint type="slide" stiffness="3.0" damping="0.06" limited="true"
+      <joint type="slide" stiffness="2.6" damping="0.06" limited="true"
              armature="0" solreflimit="0.002 1"/>
       <geom type="sphere" size="0.0075" mass="0.002" contype="2" conaffinity="1"
             condim="3" friction="0.6 0.005 0.0001" solref="0.004 1" rgba="0.95 0.95 0.95 1"/>
     </default>
+    <default class="bone">
+      <!-- the inner rigid (acrylic) bone: the gauge meets it once the skin is pressed through;
+           the skin nodes themselves are bounded by their joint limits -->
+      <geom contype="2" conaffinity="0" condim="3" friction="0.6 0.005 0.0001"
+            solref="0.002 1" group="1" rgba="0.8 0.85 0.95 0.5"/>
+    </default>
     <default class="membrane">
-      <tendon stiffness="2.0"/>
+      <tendon stiffness="7.0"/>
     </default>
     <default class="stiff_pad">
       <geom contype="2" conaffinity="1" condim="3" friction="0.8 0.005 0.0001"
@@ -78,7 +84,7 @@
     </body>
     <body name="gauge" pos="-0.44937288 -0.226166453 0.32" quat="0.843425226 0 0 -0.53724658">
       <site name="gauge" size="0.004"/>
-      <geom name="gauge_pad" class="fixture" type="box" size="0.015 0.02 0.02"/>
+      <geom name="gauge_pad" class="fixture" type="box" size="0.015 0.01 0.01"/>
       <geom name="gauge_body" class="link_visual" type="box" size="0.03 0.025 0.025" pos="0.045 0 0"/>
     </body>
   </worldbody>

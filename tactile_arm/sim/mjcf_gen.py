@@ -67,12 +67,13 @@ TACLINK_CONTACT_Z = 0.13      # contact height on the link, along its axis (mid 
 FIXTURE_OFFSET_RAD = 0.06     # joint-1 travel from the start pose to the first touch
 
 # TacLink skin nodes (paper 001 Sec. II): node spring/damper per node, membrane coupling to the
-# ring and axial neighbours. Calibrated against alpha_f = 54.3 N/m for the gauge fixture
-# (docs/architecture.md).
+# ring and axial neighbours. Calibrated once against Sec. IV-A (`tactile-arm calibrate taclink`,
+# docs/taclink.md): quasi-static presses of the 20 mm gauge pad at mid-barrel give alpha_f =
+# 54 N/m (paper: 54.3) and 1.4 N at 25 mm, by the bone (paper: about 1.5 N).
 NODE_MASS = 0.002             # kg
-NODE_STIFFNESS = 3.0          # N/m, radial spring of each node to its rest position
+NODE_STIFFNESS = 2.6          # N/m, radial spring of each node to its rest position
 NODE_DAMPING = 0.06           # N s/m
-MEMBRANE_STIFFNESS = 2.0      # N/m, coupling spring between neighbouring nodes
+MEMBRANE_STIFFNESS = 7.0      # N/m, coupling spring between neighbouring nodes
 NODE_RADIUS = 0.0075          # m, collision sphere of each node
 
 STIFF_PAD_SOLREF = '-12000 -60'   # silicone pad on the acrylic pipe: contact stiffness, damping
@@ -165,7 +166,7 @@ def _taclink_soft(geom: BarrelGeometry) -> str:
         f'  <site name="cam0" pos="0 0 0" size="0.004"/>',
         f'  <site name="cam1" pos="0 0 {geom.length:.9g}" quat="0 1 0 0" size="0.004"/>',
         '  <inertial pos="0 0 0.13" mass="0.45" diaginertia="0.0032 0.0032 0.0008"/>',
-        f'  <geom name="taclink_bone" class="link_visual" type="cylinder" '
+        f'  <geom name="taclink_bone" class="bone" type="cylinder" '
         f'size="{geom.bone_radius:.9g} {geom.length / 2:.9g}" pos="0 0 {geom.length / 2:.9g}"/>',
         f'  <geom name="taclink_mount0" class="link_visual" type="cylinder" '
         f'size="{geom.radius_end:.9g} 0.006" pos="0 0 0"/>',
@@ -278,7 +279,9 @@ def _fixture_xml(contact_point: np.ndarray, direction: np.ndarray) -> str:
     return '\n'.join([
         f'    <body name="gauge" pos="{_fmt(centre)}" quat="{_fmt(quat)}">',
         '      <site name="gauge" size="0.004"/>',
-        f'      <geom name="gauge_pad" class="fixture" type="box" size="{pad_half} 0.02 0.02"/>',
+        # 20 mm x 20 mm face (TacLink calibration, docs/taclink.md): a wider pad engages more
+        # nodes as it presses the round barrel and stiffens the force-depth curve
+        f'      <geom name="gauge_pad" class="fixture" type="box" size="{pad_half} 0.01 0.01"/>',
         '      <geom name="gauge_body" class="link_visual" type="box" size="0.03 0.025 0.025" '
         f'pos="{pad_half + 0.03:.6g} 0 0"/>',
         '    </body>',
@@ -302,6 +305,12 @@ def _ur5e_defaults() -> str:
              armature="0" solreflimit="0.002 1"/>
       <geom type="sphere" size="{NODE_RADIUS}" mass="{NODE_MASS}" contype="2" conaffinity="1"
             condim="3" friction="0.6 0.005 0.0001" solref="0.004 1" rgba="0.95 0.95 0.95 1"/>
+    </default>
+    <default class="bone">
+      <!-- the inner rigid (acrylic) bone: the gauge meets it once the skin is pressed through;
+           the skin nodes themselves are bounded by their joint limits -->
+      <geom contype="2" conaffinity="0" condim="3" friction="0.6 0.005 0.0001"
+            solref="0.002 1" group="1" rgba="0.8 0.85 0.95 0.5"/>
     </default>
     <default class="membrane">
       <tendon stiffness="{MEMBRANE_STIFFNESS}"/>
