@@ -9,6 +9,12 @@ package_name = 'tactile_arm'
 # One executable per node (the ament layout puts them in lib/tactile_arm).
 NODE_EXECUTABLES = {
     'arm_driver': 'tactile_arm.nodes.arm_driver:main',
+    'taxel_skin': 'tactile_arm.nodes.taxel_skin:main',
+    'torque_sensors': 'tactile_arm.nodes.torque_sensors:main',
+    'force_estimator': 'tactile_arm.nodes.force_estimator:main',
+    'taclink_camera': 'tactile_arm.nodes.taclink_camera:main',
+    'admittance_controller': 'tactile_arm.nodes.admittance_controller:main',
+    'teleop': 'tactile_arm.nodes.teleop:main',
 }
 
 setup(
@@ -19,6 +25,9 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config', glob('config/*.npz')),
+        ('share/' + package_name + '/config/teleop_profiles',
+         glob('config/teleop_profiles/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.yaml')),
         ('share/' + package_name + '/models', glob('models/*.xml')),
     ],

@@ -1,8 +1,18 @@
 # UR5e with the TacLink (paper 001). `tactile-arm launch ur5e_taclink [link:=stiff]`, or on a
 # full ROS 2 install `ros2 launch tactile_arm ur5e_taclink.launch.yaml`.
+# arm_driver -> /joint_states -> admittance_controller -> /joint_velocity_controller/commands
+# teleop (teleop:=true, scripted) -> /teleop/joint_velocity -> admittance_controller
+# the contact estimate /contact/wrench + /contact/point -> admittance_controller; without the
+# estimator: contact_wrench:=/ground_truth/contact_wrench contact_point:=/ground_truth/contact_point
 launch:
 - arg: {name: link, default: soft}
 - arg: {name: mode, default: realtime}
+- arg: {name: strategy, default: reactive}
+- arg: {name: contact_source, default: estimate}
+- arg: {name: contact_wrench, default: /contact/wrench}
+- arg: {name: contact_point, default: /contact/point}
+- arg: {name: teleop, default: 'false'}
+- arg: {name: profile, default: toward_fixture_0p2.yaml}
 - node:
     pkg: tactile_arm
     exec: arm_driver
@@ -12,3 +22,24 @@ launch:
     - {name: scenario, value: ur5e_taclink}
     - {name: link, value: $(var link)}
     - {name: mode, value: $(var mode)}
+- node:
+    pkg: tactile_arm
+    exec: admittance_controller
+    name: admittance_controller
+    param:
+    - {from: $(find-pkg-share tactile_arm)/config/admittance_controller.yaml}
+    - {name: use_sim_time, value: true}
+    - {name: link, value: $(var link)}
+    - {name: strategy, value: $(var strategy)}
+    - {name: contact_source, value: $(var contact_source)}
+    ros_args: -r /contact/wrench:=$(var contact_wrench) -r /contact/point:=$(var contact_point)
+- node:
+    pkg: tactile_arm
+    exec: teleop
+    name: teleop
+    if: $(var teleop)
+    param:
+    - {from: $(find-pkg-share tactile_arm)/config/teleop.yaml}
+    - {name: use_sim_time, value: true}
+    - {name: profile_file, value: $(var profile)}
+    ros_args: -r /contact/wrench:=$(var contact_wrench)

@@ -1,5 +1,8 @@
 # The whole-sensitive 4-DOF arm (paper 000). `tactile-arm launch whole_arm_4dof`, or on a full
 # ROS 2 install `ros2 launch tactile_arm whole_arm_4dof.launch.yaml`.
+# arm_driver -> /sim/skin/<patch>/contacts -> taxel_skin -> /skin/<patch>/taxels ---+
+# arm_driver -> /joint_states -> torque_sensors -> /joint_torques ------------------+-> force_estimator
+# force_estimator -> /contact/point, /contact/wrench, /contact/regions (world frame)
 launch:
 - arg: {name: mode, default: realtime}
 - node:
@@ -10,3 +13,24 @@ launch:
     - {from: $(find-pkg-share tactile_arm)/config/arm_driver.yaml}
     - {name: scenario, value: whole_arm_4dof}
     - {name: mode, value: $(var mode)}
+- node:
+    pkg: tactile_arm
+    exec: taxel_skin
+    name: taxel_skin
+    param:
+    - {from: $(find-pkg-share tactile_arm)/config/taxel_skin.yaml}
+    - {name: use_sim_time, value: true}
+- node:
+    pkg: tactile_arm
+    exec: torque_sensors
+    name: torque_sensors
+    param:
+    - {from: $(find-pkg-share tactile_arm)/config/torque_sensors.yaml}
+    - {name: use_sim_time, value: true}
+- node:
+    pkg: tactile_arm
+    exec: force_estimator
+    name: force_estimator
+    param:
+    - {from: $(find-pkg-share tactile_arm)/config/force_estimator.yaml}
+    - {name: use_sim_time, value: true}

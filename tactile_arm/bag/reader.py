@@ -154,7 +154,9 @@ class BagReader:
                     raise
                 self._add_problem(error)
         if not files and paths:
-            raise NotABagError(self.path, 'none of the bag files is an MCAP file')
+            raise NotABagError(self.path, 'none of the bag files is an MCAP file: ' + '; '.join(
+                f'{problem.path.name}: {problem.problem}' for problem in self._problems
+                if isinstance(problem, NotABagError)))
         return files
 
     def _unless_damaged(self, metadata: BagMetadata) -> Optional[BagMetadata]:

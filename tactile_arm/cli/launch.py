@@ -3,7 +3,8 @@
 Reads ``launch/<scenario>.launch.yaml`` in ROS 2's YAML launch format, so the same file works
 with ``ros2 launch tactile_arm <scenario>.launch.yaml`` on a full install. Supported: ``arg``
 (name, default), ``node`` (pkg, exec, name, namespace, param: [{from: file} | {name, value}],
-args, ros_args), and the substitutions ``$(find-pkg-share pkg)`` and ``$(var name)``.
+args, ros_args, if, unless), and the substitutions ``$(find-pkg-share pkg)`` and
+``$(var name)``.
 """
 
 import os
@@ -76,6 +77,16 @@ def _scalar(value) -> str:
     return str(value)
 
 
+def condition(text: str, where: str) -> bool:
+    """A launch condition (``if`` / ``unless``) after substitution: true/false or 1/0."""
+    value = str(text).strip().lower()
+    if value in ('true', '1'):
+        return True
+    if value in ('false', '0'):
+        return False
+    raise LaunchError(f'{where}: condition {text!r} is not true/false (or 1/0)')
+
+
 def parse_launch(path: Path, launch_args: Dict[str, str]) -> List[NodeAction]:
     try:
         doc = yaml.safe_load(path.read_text())
@@ -104,6 +115,12 @@ def parse_launch(path: Path, launch_args: Dict[str, str]) -> List[NodeAction]:
                                 executable=substitute(body['exec'], variables),
                                 package=body.get('pkg', 'tactile_arm'),
                                 namespace=substitute(body.get('namespace', ''), variables))
+            where = f'node {action.name}'
+            if 'if' in body and not condition(substitute(_scalar(body['if']), variables), where):
+                continue
+            if 'unless' in body and condition(substitute(_scalar(body['unless']), variables),
+                                              where):
+                continue
             if action.package != 'tactile_arm':
                 raise LaunchError(f'node {action.name}: package {action.package} is not known')
             for p in body.get('param', []) or []:

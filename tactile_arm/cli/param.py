@@ -9,6 +9,12 @@ from tactile_arm.params import ParamSpec
 
 NODE_SPECS = {
     'arm_driver': 'tactile_arm.sim.driver_config:ARM_DRIVER_PARAMS',
+    'taxel_skin': 'tactile_arm.skin.node_config:TAXEL_SKIN_PARAMS',
+    'torque_sensors': 'tactile_arm.torque.node_config:TORQUE_SENSORS_PARAMS',
+    'force_estimator': 'tactile_arm.estimation.node_config:FORCE_ESTIMATOR_PARAMS',
+    'admittance_controller': 'tactile_arm.control.node_config:ADMITTANCE_CONTROLLER_PARAMS',
+    'teleop': 'tactile_arm.control.node_config:TELEOP_PARAMS',
+    'taclink_camera': 'tactile_arm.taclink.node_config:TACLINK_CAMERA_PARAMS',
 }
 
 

@@ -9,6 +9,7 @@ Modes: ``realtime`` paces physics by the wall clock; ``lockstep`` advances
 seconds without one), so two runs with the same inputs are bit-identical.
 """
 
+import functools
 import math
 import os
 import sys
@@ -37,6 +38,22 @@ from tactile_arm.sim.world import ArmWorld
 COMMAND_TOPIC = '/joint_velocity_controller/commands'
 MAX_CATCH_UP_STEPS = 50       # realtime: more steps due than this in one tick is an overrun
 WARN_THROTTLE_S = 1.0
+
+
+def _while_running(callback):
+    """Skip a callback once the context is shut down (Ctrl-C / SIGTERM arrive mid-spin), and
+    drop the publish error that a shutdown racing the callback raises."""
+    @functools.wraps(callback)
+    def wrapper(self, *args, **kwargs):
+        if not self.context.ok():
+            return None
+        try:
+            return callback(self, *args, **kwargs)
+        except RCLError:
+            if self.context.ok():
+                raise
+            return None
+    return wrapper
 
 
 class ArmDriver(Node):
@@ -116,6 +133,7 @@ class ArmDriver(Node):
             self._reanchor()
 
     # --- inputs ------------------------------------------------------------------------------
+    @_while_running
     def command_callback(self, msg: Float64MultiArray) -> None:
         values = msg.data
         if len(values) != self.world.n:
@@ -134,6 +152,7 @@ class ArmDriver(Node):
             self._last_command_wall = time.monotonic()
             self.advance(self.params['lockstep_steps_per_command'])
 
+    @_while_running
     def probe_target_callback(self, msg: PointStamped) -> None:
         p = (msg.point.x, msg.point.y, msg.point.z)
         if not all(math.isfinite(v) for v in p):
@@ -172,6 +191,7 @@ class ArmDriver(Node):
         self._wall_anchor = time.monotonic()
         self._sim_anchor = self.world.time
 
+    @_while_running
     def realtime_callback(self) -> None:
         rtf = self.params['real_time_factor']
         due_time = self._sim_anchor + (time.monotonic() - self._wall_anchor) * rtf
@@ -185,6 +205,7 @@ class ArmDriver(Node):
             return
         self.advance(due)
 
+    @_while_running
     def lockstep_timeout_callback(self) -> None:
         if not self.counts['lockstep_commands']:
             # Until the loop first closes, announce the current state again (same stamp) for
@@ -202,12 +223,7 @@ class ArmDriver(Node):
                 return
             self.world.step()
             self.steps += 1
-            try:
-                self.publish_state()
-            except RCLError:
-                if self.context.ok():
-                    raise
-                return
+            self.publish_state()
         if self.world.protective_stop.latched != self._stop_reported:
             self.publish_stop_state()
 
@@ -265,6 +281,7 @@ class ArmDriver(Node):
         self._stop_reported = latched
         self.stop_pub.publish(Bool(data=latched))
 
+    @_while_running
     def diagnostics_callback(self) -> None:
         now_wall = time.monotonic()
         cpu = _cpu_seconds()

@@ -3,6 +3,7 @@
 from typing import Callable, Optional, Sequence
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -17,7 +18,9 @@ def run_node(factory: Callable[[], Node], name: str,
     """Init, build the node, spin until Ctrl-C / SIGTERM / shutdown.
 
     A refused parameter or a bad configuration while building the node is logged with its
-    reason and gives exit code 2; errors while running propagate (a crash is a bug).
+    reason and gives exit code 2; errors while running propagate (a crash is a bug), except
+    the errors rclpy raises when Ctrl-C / SIGTERM shut the context down under a node that is
+    still starting or inside a callback (a clean stop, exit code 0).
     ``events_executor`` spins with rclpy's EventsExecutor (about half the CPU per callback),
     for the high-rate nodes.
     """
@@ -40,6 +43,9 @@ def run_node(factory: Callable[[], Node], name: str,
             rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except (RCLError, RuntimeError):
+        if rclpy.ok():
+            raise   # not a shutdown race: a bug
     finally:
         if node is not None:
             node.destroy_node()

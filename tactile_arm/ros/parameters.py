@@ -49,11 +49,15 @@ def _coerce(spec: ParamSpec, value: Any) -> Any:
 
 
 def declare(node: Node, specs: Iterable[ParamSpec],
-            on_change: Optional[Callable[[Dict[str, Any]], None]] = None) -> Dict[str, Any]:
+            on_change: Optional[Callable[[Dict[str, Any]], None]] = None,
+            check: Optional[Callable[[Dict[str, Any]], Optional[str]]] = None
+            ) -> Dict[str, Any]:
     """Declare every spec, check the start values, and guard later changes.
 
     Returns the validated values. A bad start value raises ParameterError with the reason; a
     bad change at run time is refused (SetParametersResult(successful=False, reason=...)).
+    ``check`` (optional) sees all the values, as they would be after the change, and returns
+    the reason they are refused together (rules across parameters) or None.
     ``on_change`` receives the accepted changed values.
     """
     specs = list(specs)
@@ -76,6 +80,10 @@ def declare(node: Node, specs: Iterable[ParamSpec],
         if reason:
             problems.append(reason)
         values[spec.name] = value
+    if not problems and check is not None:
+        reason = check(dict(values))
+        if reason:
+            problems.append(reason)
     if problems:
         raise ParameterError('refused parameters: ' + '; '.join(problems))
 
@@ -93,6 +101,10 @@ def declare(node: Node, specs: Iterable[ParamSpec],
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
             changed[p.name] = value
+        if changed and check is not None:
+            reason = check({**values, **changed})
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
         values.update(changed)
         if changed and on_change is not None:
             on_change(changed)

@@ -76,15 +76,23 @@ class ContactExtractor:
         self.arc = float(np.mean(g.radius_at(self.ring_z))) * 2.0 * np.pi / g.n_per_ring
         self._kernel = np.ones((3, 3), np.uint8)
 
-    def extract(self, depths: np.ndarray) -> Tuple[Contact, ...]:
-        """Contacts, deepest first."""
+    def extract(self, depths: np.ndarray, threshold: Optional[float] = None
+                ) -> Tuple[Contact, ...]:
+        """Contacts, deepest first.
+
+        ``threshold`` (m) replaces ``contact_threshold`` for this call (the estimator's
+        release threshold while a contact is held); it must not be below ``node_threshold``.
+        """
         c = self.config
         g = self.geometry
+        threshold = c.contact_threshold if threshold is None else float(threshold)
+        if threshold < c.node_threshold:
+            raise ValueError('the contact threshold must be >= node_threshold')
         n_rings, n_spokes = g.n_rings, g.n_per_ring
         grid = np.asarray(depths, dtype=float).reshape(n_rings, n_spokes)
-        if grid.max() < c.contact_threshold:
+        if grid.max() < threshold:
             return ()
-        peaks = self._peaks(grid)
+        peaks = self._peaks(grid, threshold)
         labels = _wrapped_labels(grid >= c.node_threshold)
         rows, cols = np.nonzero(labels)
         node_labels = labels[rows, cols]
@@ -110,8 +118,8 @@ class ContactExtractor:
         contacts.sort(key=lambda ct: -ct.depth)
         return tuple(contacts)
 
-    def _peaks(self, grid: np.ndarray) -> List[Tuple[int, int]]:
-        """Peaks (ring, spoke), deepest first, one per hill."""
+    def _peaks(self, grid: np.ndarray, threshold: float) -> List[Tuple[int, int]]:
+        """Peaks (ring, spoke) of at least ``threshold``, deepest first, one per hill."""
         n_rings, n_spokes = grid.shape
         padded = np.full((n_rings + 2, n_spokes + 2), -np.inf, dtype=np.float32)
         centre = padded[1:-1, 1:-1]
@@ -119,7 +127,7 @@ class ContactExtractor:
         padded[1:-1, 0] = centre[:, -1]
         padded[1:-1, -1] = centre[:, 0]
         local_max = cv2.dilate(padded, self._kernel)[1:-1, 1:-1]
-        cand = np.argwhere((centre >= local_max) & (grid >= self.config.contact_threshold))
+        cand = np.argwhere((centre >= local_max) & (grid >= threshold))
         order = np.argsort(-grid[cand[:, 0], cand[:, 1]], kind='stable')
         kept: List[Tuple[int, int]] = []
         for r, k in cand[order].tolist():

@@ -8,6 +8,15 @@ and the force f_c = alpha_f d_c (Eq. 5) along the inward skin normal (``contacts
 Bad input never reads as "no contact": an image of the wrong size or encoding, an all-dark
 image, a frozen image (identical to the previous N frames) or too few markers found give a
 ``Status.FAULT`` result with one ``FaultReport`` (camera, fault, reason) per problem.
+
+Hysteresis (Sec. IV-A: the depth signal "exhibited a hysteresis characteristic responsive only
+to local skin deformations larger than 5 mm"): on loading a contact is reported from
+``contact.contact_threshold`` (5 mm); once reported, it is held while its depth stays at or
+above ``contact_release_threshold`` (unloading). A region counts as the held contact when it
+shares a node with a contact of the previous frame; a new region elsewhere still needs the
+loading threshold. With the release threshold equal to the contact threshold (the default)
+there is no hysteresis. The state is per image stream: ``reset()`` clears it; a fault frame
+leaves it as it was.
 """
 
 from dataclasses import dataclass, field
@@ -97,8 +106,14 @@ class EstimatorConfig:
     min_marker_fraction: float = 0.5         # of a camera's rest markers, else a fault
     min_bright_pixels: int = 20              # fewer bright pixels: an all-dark image
     frozen_frames: int = 5                   # identical to this many previous: frozen
+    contact_release_threshold: Optional[float] = None   # m, unloading; None: no hysteresis
 
     def __post_init__(self) -> None:
+        release = self.contact_release_threshold
+        if release is not None and not (self.contact.node_threshold <= release
+                                        <= self.contact.contact_threshold):
+            raise ValueError('need node_threshold <= contact_release_threshold <= '
+                             'contact_threshold')
         if not 0.0 < self.min_marker_fraction <= 1.0:
             raise ValueError('min_marker_fraction must be in (0, 1]')
         if self.min_bright_pixels < 0:
@@ -183,6 +198,7 @@ class TacLinkEstimator:
         self.depth_model = depth_model
         self.contacts = ContactExtractor(self.geometry, self.config.contact)
         self._frozen = [FrozenImageCheck(self.config.frozen_frames) for _ in self.cameras]
+        self._held_nodes: frozenset = frozenset()     # nodes of the contacts reported last
         self._radial = self.geometry.radial_directions()
         self.expected_markers = tuple(
             self.geometry.n_per_ring * n for n in
@@ -190,9 +206,21 @@ class TacLinkEstimator:
         self.rois = tuple(_marker_roi(self.geometry, c) for c in self.cameras)
 
     def reset(self) -> None:
-        """Forget the frame history of the frozen-image check."""
+        """Forget the frame history: the frozen-image check and the held contacts."""
         for check in self._frozen:
             check.reset()
+        self._held_nodes = frozenset()
+
+    @property
+    def release_threshold(self) -> float:
+        """Depth (m) down to which a reported contact is held (unloading)."""
+        release = self.config.contact_release_threshold
+        return self.config.contact.contact_threshold if release is None else release
+
+    @property
+    def holding(self) -> bool:
+        """True while contacts of the previous frame are held (hysteresis)."""
+        return bool(self._held_nodes)
 
     def detect(self, images: Sequence[np.ndarray], encodings: Optional[Sequence[str]] = None,
                check_frozen: bool = True) -> Tuple[Tuple[Blobs, ...], Tuple[FaultReport, ...]]:
@@ -242,21 +270,43 @@ class TacLinkEstimator:
                                    observed=np.zeros(n, dtype=bool), markers_found=found,
                                    faults=faults)
         depths, observed = self.depth_model.nodal_depths(blobs)
-        return self.from_depths(depths, observed, found)
+        return self.from_depths(depths, observed, found, hysteresis=True)
 
     def from_depths(self, depths: np.ndarray, observed: Optional[np.ndarray] = None,
-                    markers_found: Tuple[int, ...] = ()) -> TacLinkEstimate:
-        """Contacts of a nodal depth map (N,) (for a depth model or ground truth)."""
+                    markers_found: Tuple[int, ...] = (), hysteresis: bool = False
+                    ) -> TacLinkEstimate:
+        """Contacts of a nodal depth map (N,) (for a depth model or ground truth).
+
+        ``hysteresis``: apply and update the loading/unloading state of this stream (as
+        ``estimate`` does); otherwise the loading threshold alone, statelessly.
+        """
         depths = np.clip(np.asarray(depths, dtype=float), 0.0, None)
         if observed is None:
             observed = np.ones(depths.shape, dtype=bool)
-        contacts = self.contacts.extract(depths)
+        if hysteresis:
+            contacts = self._held_contacts(depths)
+        else:
+            contacts = self.contacts.extract(depths)
         return TacLinkEstimate(
             status=Status.CONTACT if contacts else Status.NO_CONTACT, contacts=contacts,
             contact_depth=float(depths.max()),           # Eq. 2
             nodal_depths=depths,
             nodal_displacements=-depths[:, None] * self._radial,   # Eq. 1
             observed=observed, markers_found=markers_found)
+
+
+    def _held_contacts(self, depths: np.ndarray) -> Tuple[Contact, ...]:
+        """Contacts with hysteresis: held ones down to the release threshold."""
+        loading = self.config.contact.contact_threshold
+        release = self.release_threshold
+        if not self._held_nodes or release >= loading:
+            contacts = self.contacts.extract(depths)
+        else:
+            held = self._held_nodes
+            contacts = tuple(c for c in self.contacts.extract(depths, release)
+                             if c.depth >= loading or not held.isdisjoint(c.nodes))
+        self._held_nodes = frozenset(n for c in contacts for n in c.nodes)
+        return contacts
 
 
 def _rings_in_field(geometry: BarrelGeometry, cameras: Sequence[FisheyeCamera],

@@ -17,9 +17,12 @@ gives the blobs in order to the other rings. It needs every blob on its ring's s
 between rest and bone, and pays for hidden rings that their crest cannot hide (lost markers:
 merged or missed blobs), for a second block, and slightly for the depth it implies. A
 nearest-neighbour match to the rest markers is the fallback hypothesis. The two cameras'
-hypotheses are chosen jointly per spoke, paying for disagreement on the rings both see. A
-spoke whose n blobs all lie on their own rings' segments takes them directly (fast path);
-only the others are evaluated, all at once as small arrays.
+hypotheses are chosen jointly per spoke, paying for disagreement on the rings both see and
+for a ring that one camera hides although the other camera's depth for it would bring it out
+from behind its crest (a hidden marker is at most as deep as its crest's angle allows: two
+rings pressed equally by a flat pad are otherwise indistinguishable from one hidden ring and
+a shallower neighbour). A spoke whose n blobs all lie on their own rings' segments takes them
+directly (fast path); only the others are evaluated, all at once as small arrays.
 
 Fusion. Where both cameras see a node their depths are averaged by precision if they agree,
 else the smaller is kept (a wrongly associated blob implies too deep a marker). A node that no
@@ -291,24 +294,36 @@ class GeometricInverse:
         the cheapest placements of two blocks (two indentations on one azimuth; only with
         ``two_blocks``) and the nearest-neighbour fallback (last).
         """
+        depth, cost, _ = self._hypotheses(table, counts, rows, two_blocks)
+        return depth, cost
+
+    def _hypotheses(self, table: np.ndarray, counts: np.ndarray, rows: np.ndarray,
+                    two_blocks: bool) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``hypotheses`` plus the largest depth (S, C, n) each hidden ring may have.
+
+        The bound is +inf where a ring is not hidden (or nothing bounds it).
+        """
         c = self.config
         n = self.n
         table, counts = table[rows], counts[rows]
         hidden_count = n - np.minimum(counts, n)
-        depth, cost = self._score(table, counts, rows, hidden_count, self._tables[0])
+        depth, cost, bound = self._score(table, counts, rows, hidden_count, self._tables[0])
         keep = _TWO_BLOCK_KEEP if two_blocks else 0
         two_depth = np.full((rows.size, keep, n), np.nan)
         two_cost = np.full((rows.size, keep), _BIG)
+        two_bound = np.full((rows.size, keep, n), np.inf)
         multi = np.flatnonzero(hidden_count >= 2) if two_blocks else np.zeros(0, np.int64)
         if multi.size:
-            d2, c2 = self._score(table[multi], counts[multi], rows[multi],
-                                 hidden_count[multi], self._tables[1])
+            d2, c2, b2 = self._score(table[multi], counts[multi], rows[multi],
+                                     hidden_count[multi], self._tables[1])
             best = np.argpartition(c2, keep - 1, axis=1)[:, :keep]
             pick = np.arange(multi.size)[:, None]
             two_depth[multi] = d2[pick, best]
             two_cost[multi] = c2[pick, best] + c.extra_block_cost
+            two_bound[multi] = b2[pick, best]
         depth = np.concatenate([depth, two_depth], axis=1)
         cost = np.concatenate([cost, two_cost], axis=1)
+        bound = np.concatenate([bound, two_bound, np.full((rows.size, 1, n), np.inf)], axis=1)
         # Fallback, where no hypothesis beats it: each blob to its nearest rest ring within
         # the gate.
         fb = np.full(table.shape, np.nan)
@@ -328,7 +343,7 @@ class GeometricInverse:
                 * np.tan(table[stuck[r_i], b_i]), 0.0), self._max_depth[r_rows, ring])
         depth = np.concatenate([depth, fb[:, None, :]], axis=1)
         cost = np.concatenate([cost, np.full((rows.size, 1), c.fallback_cost)], axis=1)
-        return depth, cost
+        return depth, cost, bound
 
     def _associate(self, table: np.ndarray, counts: np.ndarray, spokes: np.ndarray,
                    two_blocks: bool) -> Tuple[list, np.ndarray]:
@@ -339,11 +354,17 @@ class GeometricInverse:
         n_spokes = self.n_spokes
         m = spokes.size
         rows = np.concatenate([spokes, spokes + n_spokes])
-        h_depth, h_cost = self.hypotheses(table, counts, rows, two_blocks)
+        h_depth, h_cost, h_bound = self._hypotheses(table, counts, rows, two_blocks)
         ov0, ov1 = self._overlap
-        diff = np.abs(h_depth[:m][:, :, None, ov0] - h_depth[m:][:, None, :, ov1])
+        d0 = h_depth[:m][:, :, None, ov0]
+        d1 = h_depth[m:][:, None, :, ov1]
+        diff = np.abs(d0 - d1)
         diff[np.isnan(diff)] = 0.0
-        total = self.config.disagreement_per_mm * 1e3 * diff.sum(axis=3) \
+        # A ring hidden in one camera may not be deeper, by the other camera, than its crest
+        # lets it be and still stay hidden.
+        excess = np.maximum(np.nan_to_num(d1, nan=0.0) - h_bound[:m][:, :, None, ov0], 0.0) \
+            + np.maximum(np.nan_to_num(d0, nan=0.0) - h_bound[m:][:, None, :, ov1], 0.0)
+        total = self.config.disagreement_per_mm * 1e3 * (diff + excess).sum(axis=3) \
             + h_cost[:m, :, None] + h_cost[m:, None, :]
         h = total.shape[2]
         flat = total.reshape(m, -1)
@@ -355,8 +376,12 @@ class GeometricInverse:
 
     def _score(self, table: np.ndarray, counts: np.ndarray, rows: np.ndarray,
                hidden_count: np.ndarray, tables: Tuple[np.ndarray, ...]
-               ) -> Tuple[np.ndarray, np.ndarray]:
-        """Depths (S, H, n) and costs (S, H) of one family of hidden-ring masks."""
+               ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Depths (S, H, n), costs (S, H) and hidden-depth bounds (S, H, n) of one family.
+
+        The bound of a hidden ring is the depth at which its marker would come out from
+        behind its crest (+inf for rings that are not hidden).
+        """
         c = self.config
         hidden_tab, blob_tab, crest_tab, valid_tab = tables
         n = self.n
@@ -381,7 +406,13 @@ class GeometricInverse:
         implied = np.where(hidden, 0.0, depth).sum(axis=2)
         cost = c.prior_per_mm * 1e3 * implied + c.lost_marker_cost * lost.sum(axis=2)
         cost[~feasible] = _BIG
-        return depth, cost
+        # Deeper than this, a hidden marker's angle would drop below its crest (the theta
+        # tolerance keeps the bound lenient); rings without a crest are not bounded.
+        with np.errstate(invalid='ignore'):
+            edge = np.clip(crest - tol, 0.0, 0.5 * np.pi - 1e-6)
+            bound = radius[:, None, :] - axial[:, None, :] * np.tan(edge)
+        bound = np.where(hidden & np.isfinite(crest), np.maximum(bound, 0.0), np.inf)
+        return depth, cost, bound
 
     def nodal_depths(self, blobs: Sequence[Blobs]) -> Tuple[np.ndarray, np.ndarray]:
         """Inward depth of every node (N,) and whether a camera observed it (N,)."""

@@ -22,6 +22,13 @@ is built from the marker positions (N, 3) in the link frame, in the ring-major o
   (``1 - vignetting * (theta / theta_max) ** 2``); the dark skin has a faint shaded glow.
 * Noise: seeded Gaussian sensor noise from a precomputed bank of noise frames, cut at a random
   offset every frame (never the previous cut, so consecutive frames always differ).
+* Reuse (``reuse_tolerance``, 0: off): a camera stream of a slowly changing skin (the
+  ``taclink_camera`` node at 100-500 Hz) re-stamps only the markers that moved by more than
+  the tolerance since they were last drawn, or whose visibility changed; the others stay where
+  they were drawn (at most the tolerance away: 0.05 mm is below 0.05 px anywhere in the
+  field). The blob layer is kept as the float sum of the stamps, so an update subtracts the
+  old stamps and adds the new ones; a full redraw replaces it when many markers changed and
+  every ``reuse_rebuild_frames`` updates. The noise is new in every frame either way.
 
 The output is a uint8 mono8 image of the camera's resolution.
 """
@@ -33,7 +40,6 @@ import cv2
 import numpy as np
 
 from tactile_arm.taclink.camera import FisheyeCamera, taclink_cameras
-from tactile_arm.taclink.deformation import markers_from_nodes
 from tactile_arm.taclink.geometry import BarrelGeometry
 
 ENCODING = 'mono8'
@@ -59,6 +65,9 @@ class RenderConfig:
     noise_pad: int = 24                 # px of random offset of the noise cut
     seed: int = 0
     max_blob_sigma_px: float = 3.0      # bounds the blob size and the stamp support
+    reuse_tolerance: float = 0.0        # m, re-stamp markers that moved more (0: every frame)
+    reuse_rebuild_frames: int = 256     # incremental updates between two full redraws
+    reuse_max_fraction: float = 0.5     # more changed markers than this share: full redraw
 
     def __post_init__(self) -> None:
         if not 0.0 < self.field_fraction <= 1.0:
@@ -71,6 +80,10 @@ class RenderConfig:
             raise ValueError('noise_sigma >= 0, noise_bank >= 1 and noise_pad >= 1 needed')
         if not 0.0 < self.brightness <= 255.0:
             raise ValueError('brightness must be in (0, 255]')
+        if self.reuse_tolerance < 0.0 or self.reuse_rebuild_frames < 1 \
+                or not 0.0 <= self.reuse_max_fraction <= 1.0:
+            raise ValueError('need reuse_tolerance >= 0, reuse_rebuild_frames >= 1 and '
+                             'reuse_max_fraction in [0, 1]')
 
 
 class MarkerRenderer:
@@ -109,6 +122,16 @@ class MarkerRenderer:
         self._rng = np.random.default_rng(c.seed)
         self._noise = self._make_noise_bank()
         self._last_cut = -1
+        self.reset_reuse()
+
+    def reset_reuse(self) -> None:
+        """Forget the drawn markers: the next frame is drawn in full."""
+        self._acc: Optional[np.ndarray] = None       # float sum of the drawn stamps
+        self._drawn = np.zeros((0, 3))               # marker positions as drawn
+        self._drawn_visible = np.zeros(0, dtype=bool)
+        self._layer: Optional[np.ndarray] = None     # uint8 blob layer of _acc
+        self._updates = 0
+        self.last_restamped = 0                      # markers stamped for the last frame
 
     # --- visibility ---------------------------------------------------------------------
     def visible(self, markers: np.ndarray) -> np.ndarray:
@@ -129,10 +152,73 @@ class MarkerRenderer:
         if markers.shape != (self.geometry.n_nodes, 3):
             raise ValueError(f'need marker positions ({self.geometry.n_nodes}, 3), '
                              f'got {markers.shape}')
-        blobs = self._blob_layer(markers[self.visible(markers)])
+        if self.config.reuse_tolerance > 0.0:
+            blobs = self._reused_layer(markers)
+        else:
+            visible = self.visible(markers)
+            blobs = self._blob_layer(markers[visible])
+            self.last_restamped = int(visible.sum())
         return cv2.add(self._noise_cut(), blobs)
 
     def _blob_layer(self, markers: np.ndarray) -> np.ndarray:
+        return self._to_layer(self._accumulate(*self._stamp_weights(markers)))
+
+    def _accumulate(self, index: np.ndarray, weight: np.ndarray) -> np.ndarray:
+        if index.size:
+            return np.bincount(index, weights=weight, minlength=self._acc_size)
+        return np.zeros(self._acc_size)
+
+    def _to_layer(self, acc: np.ndarray) -> np.ndarray:
+        acc = acc.reshape(self.height + 2 * self._pad, self._stride)
+        return cv2.convertScaleAbs(acc[self._pad:self._pad + self.height,
+                                       self._pad:self._pad + self.width])
+
+    def _reused_layer(self, markers: np.ndarray) -> np.ndarray:
+        """Blob layer that re-stamps only the markers that changed (``reuse_tolerance``)."""
+        c = self.config
+        if self._acc is not None:
+            moved = np.abs(markers - self._drawn).max(axis=1) > c.reuse_tolerance
+            if not moved.any():
+                self.last_restamped = 0
+                return self._layer
+        visible = self.visible(markers)
+        if self._acc is None or self._updates >= c.reuse_rebuild_frames:
+            return self._redraw(markers, visible)
+        add = visible & (moved | ~self._drawn_visible)
+        remove = self._drawn_visible & (moved | ~visible)
+        changed = int(add.sum() + remove.sum())
+        if changed == 0:
+            self.last_restamped = 0
+            return self._layer
+        if changed > c.reuse_max_fraction * max(int(self._drawn_visible.sum()), 1):
+            return self._redraw(markers, visible)
+        # one pass over the new stamps (+) and the old ones they replace (-)
+        sign = np.concatenate([np.ones(int(add.sum()), np.float32),
+                               -np.ones(int(remove.sum()), np.float32)])
+        np.add.at(self._acc, *self._stamp_weights(
+            np.concatenate([markers[add], self._drawn[remove]]), sign))
+        self._drawn[add] = markers[add]
+        self._drawn_visible = visible.copy()
+        self._updates += 1
+        self.last_restamped = int(add.sum())
+        self._layer = self._to_layer(self._acc)
+        return self._layer
+
+    def _redraw(self, markers: np.ndarray, visible: np.ndarray) -> np.ndarray:
+        self._acc = self._accumulate(*self._stamp_weights(markers[visible]))
+        self._drawn = markers.copy()
+        self._drawn_visible = visible.copy()
+        self._updates = 0
+        self.last_restamped = int(visible.sum())
+        self._layer = self._to_layer(self._acc)
+        return self._layer
+
+    def _stamp_weights(self, markers: np.ndarray, sign: Optional[np.ndarray] = None
+                       ) -> Tuple[np.ndarray, np.ndarray]:
+        """Accumulator indices and grey-level weights of the blobs of ``markers`` (N, 3).
+
+        ``sign`` (N,) scales each marker's weights (-1: remove a drawn blob).
+        """
         c, k = self.config, self.camera.intrinsics
         pc = self.camera.link_to_camera(markers)
         pixels, inside = self.camera.project_camera_frame(pc)
@@ -174,6 +260,8 @@ class MarkerRenderer:
         er_x = er_x.astype(np.float32)
         er_y = er_y.astype(np.float32)
         peak = peak.astype(np.float32)
+        if sign is not None:
+            peak = peak * sign[inside]
         need = 3.0 * np.maximum(s_r, s_t)
         index_parts, weight_parts = [], []
         lower = -1.0
@@ -190,14 +278,9 @@ class MarkerRenderer:
             q = a * a * inv_r[sel, None] + b * b * inv_t[sel, None]
             weight_parts.append((np.exp(-q) * peak[sel, None]).ravel())
             index_parts.append((base[sel, None] + offsets[None, :]).ravel())
-        if index_parts:
-            acc = np.bincount(np.concatenate(index_parts), weights=np.concatenate(weight_parts),
-                              minlength=self._acc_size)
-        else:
-            acc = np.zeros(self._acc_size)
-        acc = acc.reshape(self.height + 2 * self._pad, self._stride)
-        return cv2.convertScaleAbs(acc[self._pad:self._pad + self.height,
-                                       self._pad:self._pad + self.width])
+        if not index_parts:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.float32)
+        return np.concatenate(index_parts), np.concatenate(weight_parts)
 
     def _make_noise_bank(self) -> np.ndarray:
         c, k = self.config, self.camera.intrinsics
@@ -236,14 +319,24 @@ class TacLinkRenderer:
         self.renderers = tuple(
             MarkerRenderer(cam, self.geometry, replace(config, seed=config.seed + 7919 * i))
             for i, cam in enumerate(self.cameras))
+        # marker = x_i^o(marker) + d_i (Eq. 1): the node -> marker offset, computed once
+        self._node_to_marker = self.geometry.marker_rest_positions() \
+            - self.geometry.node_rest_positions()
 
     def render(self, markers: np.ndarray) -> Tuple[np.ndarray, ...]:
         """One mono8 image per camera."""
         return tuple(r.render(markers) for r in self.renderers)
 
     def render_nodes(self, nodes: np.ndarray) -> Tuple[np.ndarray, ...]:
-        """Images of the skin whose outer nodes sit at ``nodes`` (N, 3), e.g. from MuJoCo."""
-        return self.render(markers_from_nodes(self.geometry, nodes))
+        """Images of the skin whose outer nodes sit at ``nodes`` (N, 3), e.g. from MuJoCo.
+
+        Each marker moves with its node (``deformation.markers_from_nodes``).
+        """
+        nodes = np.asarray(nodes, dtype=float)
+        if nodes.shape != self._node_to_marker.shape:
+            raise ValueError(f'need node positions {self._node_to_marker.shape}, '
+                             f'got {nodes.shape}')
+        return self.render(nodes + self._node_to_marker)
 
     def render_depths(self, depths: np.ndarray) -> Tuple[np.ndarray, ...]:
         """Images of the skin with nodal inward depths (N,) (Eq. 1 along -u_i)."""

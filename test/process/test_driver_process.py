@@ -103,17 +103,21 @@ def test_bad_commands_are_refused_and_counted(procs):
         assert probe.spin_until(lambda: states and diags, UP), procs.log(driver)
         assert probe.spin_until(lambda: pub.get_subscription_count() > 0, UP)
         q0 = list(states[-1].position)
-        for _ in range(20):
-            pub.publish(Float64MultiArray(data=[0.5, 0.0, 0.0]))                  # too short
-            pub.publish(Float64MultiArray(data=[math.nan, 0.0, 0.0, 0.0, 0.0, 0.0]))
-            pub.publish(Float64MultiArray(data=[math.inf, 0.0, 0.0, 0.0, 0.0, 0.0]))
-            probe.spin_for(0.01)
 
         def counted():
             values, _ = _diag_values(diags, 'arm_driver: commands')
             return values and int(values['wrong_length']) >= 20 and \
                 int(values['non_finite']) >= 40
-        assert probe.spin_until(counted, UP), _diag_values(diags, 'arm_driver: commands')
+
+        deadline = time.monotonic() + UP
+        while not counted() and time.monotonic() < deadline:
+            # paced: a reliable keep-last queue may drop a burst on a loaded machine, and the
+            # test is about what the driver does with each command that reaches it
+            pub.publish(Float64MultiArray(data=[0.5, 0.0, 0.0]))                  # too short
+            pub.publish(Float64MultiArray(data=[math.nan, 0.0, 0.0, 0.0, 0.0, 0.0]))
+            pub.publish(Float64MultiArray(data=[math.inf, 0.0, 0.0, 0.0, 0.0, 0.0]))
+            probe.spin_for(0.03)
+        assert counted(), _diag_values(diags, 'arm_driver: commands')
         values, status = _diag_values(diags, 'arm_driver: commands')
         assert status.level == status.WARN
         assert int(values['accepted']) == 0

@@ -1,0 +1,30 @@
+# admittance_controller parameters. Ranges and descriptions: tactile_arm/control/node_config.py
+# (`tactile-arm param specs admittance_controller` lists them); a bad value is refused with the
+# reason, at start and at run time. The paper's values (001, Sec. IV-B): M = diag(0.15, 0_5),
+# C = diag(5, 0_5), K = 0, eps_c from the TacLink's 0.4 N sensing threshold.
+admittance_controller:
+  ros__parameters:
+    scenario: ur5e_taclink          # the driver's scenario (the MJCF for J_c)
+    link: soft                      # soft (TacLink) | stiff: the model the driver simulates
+    contact_body: taclink           # the body x_c is fixed to (J_c, Eq. 4)
+    strategy: reactive              # reactive (Eqs. 3-6) | stop | none
+    inertia: [0.15, 0.0, 0.0, 0.0, 0.0, 0.0]    # M diagonal; 0: joint not driven
+    damping: [5.0, 0.0, 0.0, 0.0, 0.0, 0.0]     # C diagonal (c = 5)
+    stiffness: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # K diagonal (0: no reference position)
+    eps_c: 0.4                      # [0.001, 100] N, Eq. 6 switch
+    velocity_limit: 3.14159         # [0.001, 10] rad/s
+    feedback: desired               # desired | measured
+    undriven: hold                  # hold | zero
+    release: latched                # latched | settled | command | immediate
+    release_hold: 0.1               # [0, 10] s
+    settle_velocity: 0.001          # [0, 1] rad/s
+    command_tolerance: 0.01         # [0, 10] rad/s
+    contact_source: estimate        # estimate (/contact/*) | observer (tau-observer)
+    contact_rate_hz: 100.0          # [1, 10000] expected estimate rate
+    contact_timeout_periods: 3.0    # [1, 100] fail-safe after this many silent periods
+    moving_velocity: 0.01           # [0, 1] rad/s
+    observer_gain: 50.0             # [0.1, 10000] 1/s
+    observer_threshold_Nm: 2.0      # [0.001, 1000] N m on the driven joints
+    joint_states_per_command: 2     # [1, 100] 500 Hz on 1 kHz joint states
+    operator_timeout_s: 0.1         # [0.001, 10] sim s
+    diagnostics_period_s: 1.0       # [0.1, 10] wall s

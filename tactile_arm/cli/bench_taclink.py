@@ -1,0 +1,229 @@
+"""tactile-arm bench taclink: TacLink estimation throughput, camera node rate, graph latency.
+
+* Estimation: frame pairs per second through detect + geometric inverse + contacts (the
+  estimator of ``config/taclink_estimator.yaml``, hysteresis included) at 320x240 on one
+  core (``tactile_arm.taclink.bench``: the process pinned to one CPU, OpenCV to one thread),
+  by the wall clock and by the process's CPU clock (the VM's other work takes the core
+  away at times: the CPU clock is the figure without it).
+* Rendering: camera frames per second (one camera, one core), full redraw every frame.
+* The ``taclink_camera`` node as its own process, fed 500 Hz node clouds from this process
+  (a static skin; one indenter pressing in and out; every node moving every cloud, the worst
+  case): frame pairs/s it publishes, its CPU, and cloud -> image latency.
+* Graph latency camera frame -> ``/contact/wrench``: needs the TacLink path of
+  ``force_estimator``; reported as null with the reason until it exists.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import time
+from typing import Any, Dict, List, Optional
+
+LATENCY_NOTE = ('not measured: force_estimator has no TacLink path yet (sources: {sources}); '
+                'the camera frame -> /contact/wrench p99 is measured once it reads '
+                '/taclink/camN/image_raw')
+
+
+def register_bench(bsub) -> None:
+    t = bsub.add_parser('taclink', help='TacLink estimation throughput, camera node rate',
+                        description='TacLink: estimation frame pairs/s on one core at '
+                        '320x240, render rate, the taclink_camera node at 500 Hz input, and the '
+                        'graph latency camera frame -> /contact/wrench (once the estimator '
+                        'has its TacLink path).')
+    t.add_argument('--frames', type=int, default=3000, help='frame pairs per estimation run')
+    t.add_argument('--rate', type=float, default=500.0, help='node cloud rate into the camera')
+    t.add_argument('--duration', type=float, default=5.0,
+                   help='seconds per camera node scenario')
+    t.add_argument('--no-node', action='store_true', help='skip the camera node process')
+    t.add_argument('--json', default='', help='write the figures to FILE')
+    t.set_defaults(bench_main=bench_taclink)
+
+
+def estimation_figures(frames: int) -> Dict[str, Any]:
+    from tactile_arm.taclink.bench import bench_estimation, bench_render
+    from tactile_arm.taclink.estimator_config import build_estimator, load_settings
+    from tactile_arm.resources import share_dir
+
+    config_dir = share_dir() / 'config'
+    settings = load_settings(config_dir / 'taclink_estimator.yaml')
+    out: Dict[str, Any] = {'load_average_1min': os.getloadavg()[0]}
+    for clock in ('wall', 'cpu'):
+        estimator = build_estimator(settings, config_dir)
+        out[f'frame_pairs_per_s_{clock}_clock'] = bench_estimation(frames, estimator=estimator,
+                                                                   clock=clock)
+        out[f'render_frames_per_s_{clock}_clock'] = bench_render(frames, clock=clock)
+    out['frame_pairs_per_s'] = out['frame_pairs_per_s_wall_clock']
+    out['depth_model'] = settings.depth_model
+    return out
+
+
+def _proc_cpu_s(pid: int) -> float:
+    with open(f'/proc/{pid}/stat') as fh:
+        fields = fh.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+SCENARIOS = ('static_skin', 'pressing', 'all_moving')
+
+
+def _clouds(scenario: str, count: int = 250) -> List[Any]:
+    """Node clouds of one scenario, cycled by the feeder.
+
+    ``static_skin``: the skin at rest; ``pressing``: one indenter 0 -> 20 mm -> 0 in
+    ``count`` clouds (the pressed markers move every cloud); ``all_moving``: every node
+    moves every cloud (the whole skin breathing by up to 1 mm, as the arm's accelerations
+    shake it): a full redraw each frame, the worst case.
+    """
+    import numpy as np
+    from tactile_arm.ros.conversions import point_cloud
+    from tactile_arm.ros.conversions import to_time
+    from tactile_arm.taclink.deformation import single_indentation_depths
+    from tactile_arm.taclink.geometry import BarrelGeometry
+
+    g = BarrelGeometry()
+    rest = g.node_rest_positions()
+    out = []
+    for k in range(1 if scenario == 'static_skin' else count):
+        phase = 0.5 * (1.0 - np.cos(2.0 * np.pi * k / count))
+        if scenario == 'pressing':
+            depths = single_indentation_depths(g, 0.13, 2.8, 0.02 * phase)
+        elif scenario == 'all_moving':
+            depths = np.full(g.n_nodes, 0.001 * phase)
+        else:
+            depths = np.zeros(g.n_nodes)
+        nodes = rest - depths[:, None] * g.radial_directions()
+        out.append(point_cloud(to_time(0.0), 'taclink', ('x', 'y', 'z', 'dx', 'dy', 'dz'),
+                               np.hstack([nodes, nodes - rest])))
+    return out
+
+
+def camera_node_figures(rate: float, duration: float) -> Dict[str, Any]:
+    """Feed the camera node ``rate`` Hz clouds; what it publishes, its CPU, the latency."""
+    import numpy as np
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from sensor_msgs.msg import Image, PointCloud2
+    from tactile_arm.cli.run import executable_path
+    from tactile_arm.ros.conversions import to_time
+    from tactile_arm.ros.qos import STREAM
+
+    proc = subprocess.Popen([str(executable_path('taclink_camera'))],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    rclpy.init()
+    node = rclpy.create_node('bench_taclink_feeder')
+    executor = EventsExecutor()
+    executor.add_node(node)
+    pub = node.create_publisher(PointCloud2, '/sim/taclink/nodes', STREAM)
+    arrivals: List[List[float]] = [[], []]
+    latency: List[float] = []
+
+    def on_image(camera: int):
+        def callback(raw: bytes) -> None:
+            now = time.time()
+            arrivals[camera].append(time.monotonic())
+            sec = int.from_bytes(raw[4:8], 'little', signed=True)
+            nanosec = int.from_bytes(raw[8:12], 'little')
+            if camera == 1:
+                latency.append(now - (sec + 1e-9 * nanosec))
+        return callback
+
+    for camera in (0, 1):
+        node.create_subscription(Image, f'/taclink/cam{camera}/image_raw', on_image(camera),
+                                 STREAM, raw=True)
+    state = {'clouds': [], 'k': 0, 'sent': 0}
+
+    def publish() -> None:
+        clouds = state['clouds']
+        if not clouds:
+            return
+        msg = clouds[state['k'] % len(clouds)]
+        msg.header.stamp = to_time(time.time())
+        pub.publish(msg)
+        state['k'] += 1
+        state['sent'] += 1
+
+    timer = node.create_timer(1.0 / rate, publish)
+    results: Dict[str, Any] = {'input_rate_hz': rate}
+    try:
+        state['clouds'] = _clouds('static_skin')
+        end = time.monotonic() + 30.0
+        while not arrivals[1] and time.monotonic() < end:        # discovery and start-up
+            executor.spin_once(timeout_sec=0.05)
+        if not arrivals[1]:
+            raise RuntimeError('no images from taclink_camera within 30 s')
+        for scenario in SCENARIOS:
+            state['clouds'] = _clouds(scenario)
+            settle = time.monotonic() + 1.0
+            while time.monotonic() < settle:
+                executor.spin_once(timeout_sec=0.01)
+            for a in arrivals:
+                a.clear()
+            latency.clear()
+            state['sent'] = 0
+            cpu0, wall0 = _proc_cpu_s(proc.pid), time.monotonic()
+            while time.monotonic() - wall0 < duration:
+                executor.spin_once(timeout_sec=0.01)
+            cpu1, wall1 = _proc_cpu_s(proc.pid), time.monotonic()
+            wall = wall1 - wall0
+            lat = np.asarray(latency) * 1e3
+            results[scenario] = {
+                'clouds_sent_per_s': state['sent'] / wall,
+                'frame_pairs_per_s': min(len(arrivals[0]), len(arrivals[1])) / wall,
+                'node_cpu_percent': 100.0 * (cpu1 - cpu0) / wall,
+                'latency_ms_p50': float(np.percentile(lat, 50)) if lat.size else None,
+                'latency_ms_p99': float(np.percentile(lat, 99)) if lat.size else None,
+                'duration_s': wall}
+    finally:
+        timer.cancel()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+    return results
+
+
+def graph_latency() -> Dict[str, Optional[Any]]:
+    from tactile_arm.estimation import node_config
+    sources = getattr(node_config, 'KNOWN_SOURCES', ())
+    if 'taclink' in sources:
+        return {'latency_ms_p99': None,
+                'latency_note': 'force_estimator lists a taclink source: extend '
+                                'tactile_arm/cli/bench_taclink.py to measure it'}
+    return {'latency_ms_p99': None,
+            'latency_note': LATENCY_NOTE.format(sources=', '.join(sources) or 'none')}
+
+
+def bench_taclink(args) -> int:
+    figures: Dict[str, Any] = estimation_figures(args.frames)
+    print(f'load average {figures["load_average_1min"]:.2f}')
+    print(f'estimation ({figures["depth_model"]}), 320x240, one core: '
+          f'{figures["frame_pairs_per_s_wall_clock"]:.0f} frame pairs/s (wall clock), '
+          f'{figures["frame_pairs_per_s_cpu_clock"]:.0f} (CPU clock); target >= 1000',
+          flush=True)
+    print(f'render, one camera, 320x240, one core: '
+          f'{figures["render_frames_per_s_wall_clock"]:.0f} frames/s (wall), '
+          f'{figures["render_frames_per_s_cpu_clock"]:.0f} (CPU)', flush=True)
+    if not args.no_node:
+        node = camera_node_figures(args.rate, args.duration)
+        figures['camera_node'] = node
+        for scenario in SCENARIOS:
+            s = node[scenario]
+            p99 = 'n/a' if s['latency_ms_p99'] is None else f'{s["latency_ms_p99"]:.1f}'
+            print(f'taclink_camera at {args.rate:.0f} Hz input, {scenario}: '
+                  f'{s["frame_pairs_per_s"]:.0f} frame pairs/s published '
+                  f'({s["clouds_sent_per_s"]:.0f} clouds/s sent), CPU '
+                  f'{s["node_cpu_percent"]:.0f} %, cloud -> image latency p99 {p99} ms',
+                  flush=True)
+    figures.update(graph_latency())
+    print(f'camera frame -> /contact/wrench p99: {figures["latency_note"]}')
+    if args.json:
+        with open(args.json, 'w') as fh:
+            json.dump(figures, fh, indent=2)
+        print(f'wrote {args.json}')
+    return 0

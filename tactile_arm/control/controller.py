@@ -1,0 +1,323 @@
+"""The collision controller of the ``admittance_controller`` node, as a plain class (no rclpy).
+
+It joins the pieces of :mod:`tactile_arm.control` the way the node does, so the node stays a thin
+adapter and a batch experiment can drive the same code in-process:
+
+- inputs, each stamped with the controller's time t (the sim time of the latest
+  ``/joint_states``): :meth:`joint_state` (q, qd, the drive torque ``effort``), the operator's
+  command :meth:`operator_command` (qd_c, Eq. 6), the contact estimate :meth:`contact_estimate`
+  (F_c on the arm and x_c, world frame) and optional :meth:`joint_torques` (``/joint_torques``);
+- :meth:`command` at each control step: the contact input (``estimate``: tau_c = J_c^T F_c with
+  J_c from the MJCF at x_c, Eq. 4; ``observer``: the tau-observer's residual and its own
+  detection, Sec. IV-C), the strategy (``reactive`` Eqs. 3-6, ``stop``, ``none``), the fail-safe
+  (:mod:`.fail_safe`) -> the joint velocity command qd_d.
+
+Decisions:
+
+- **Operator silence**: no qd_c for ``operator_timeout_s`` -> qd_c = 0 (a dead operator link
+  never keeps the arm going). A non-finite qd_c also sets qd_c = 0 (refused, counted).
+- **Contact estimate**: the latest good wrench with the latest good point; a non-finite one is
+  refused and does not count as a sign of life (:mod:`.fail_safe`). While the fail-safe holds,
+  the strategy is not updated (its state is frozen, e.g. a latched reaction stays latched) and
+  the command is zero.
+- **Observer torque**: ``/joint_torques`` when one arrived within ``torque_timeout_s``, else
+  ``/joint_states.effort``; a change of source restarts the observer. The observer runs at
+  every joint state; it detects on the admittance's driven joints (M_ii > 0) only (the paper's
+  observer uses "simplified joint-space dynamics of the robot base").
+- **Time**: dt of a control step is the time since the previous one (the last good interval,
+  or ``default_period_s``, when there is none), at most ``max_step_s``. Time going backwards
+  (the world was reset) restarts everything.
+- A non-finite joint state gives a zero command for that step (refused, counted).
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import Optional, Sequence
+
+import numpy as np
+
+from tactile_arm.control.admittance import AdmittanceConfig
+from tactile_arm.control.common import ContactInput, ControlOutput, Mode
+from tactile_arm.control.contact_model import ArmKinematics
+from tactile_arm.control.fail_safe import ContactWatchdog, WatchdogConfig, WatchdogStatus
+from tactile_arm.control.momentum_observer import MomentumObserver, MomentumObserverConfig
+from tactile_arm.control.strategies import make_strategy, STRATEGY_NAMES
+
+CONTACT_SOURCES = ('estimate', 'observer')
+FAIL_SAFE = 'fail_safe'      # mode while the fail-safe holds the arm (silent estimate, moving)
+HOLD = 'hold'                # mode while no fresh estimate and the arm at rest: zero velocity
+WAITING = 'waiting'          # mode before the first joint state
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Everything the controller needs besides the model; validated on construction."""
+
+    admittance: AdmittanceConfig
+    strategy: str = 'reactive'
+    contact_source: str = 'estimate'
+    observer_gain: float = 50.0          # K_O (1/s)
+    observer_threshold: float = 2.0      # N m on each driven joint
+    watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
+    operator_timeout_s: float = 0.1
+    torque_timeout_s: float = 0.05
+    default_period_s: float = 0.002
+    max_step_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.admittance, AdmittanceConfig):
+            raise ValueError('admittance must be an AdmittanceConfig')
+        if self.strategy not in STRATEGY_NAMES:
+            raise ValueError(f'strategy must be one of {STRATEGY_NAMES}, got {self.strategy!r}')
+        if self.contact_source not in CONTACT_SOURCES:
+            raise ValueError(f'contact_source must be one of {CONTACT_SOURCES}, '
+                             f'got {self.contact_source!r}')
+        for name in ('observer_gain', 'observer_threshold', 'operator_timeout_s',
+                     'torque_timeout_s', 'default_period_s', 'max_step_s'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f'{name} must be finite and > 0, got {value}')
+        if self.contact_source == 'observer' and not np.any(self.admittance.driven):
+            raise ValueError('contact_source observer detects on the driven joints (inertia '
+                             '> 0), but no joint has a virtual inertia')
+
+    def observer_config(self) -> MomentumObserverConfig:
+        """K_O on every joint; the threshold on the driven joints, the others ignored (inf)."""
+        n = self.admittance.n_joints
+        threshold = np.where(self.admittance.driven, self.observer_threshold, math.inf)
+        return MomentumObserverConfig(gain=(self.observer_gain,) * n,
+                                      threshold=tuple(threshold))
+
+
+@dataclass(frozen=True)
+class ControllerStep:
+    """One control step's command and why."""
+
+    joint_velocity: np.ndarray      # qd_d (n,), always finite
+    mode: str                       # a Mode value, 'fail_safe', 'hold' or 'waiting'
+    external_torque: np.ndarray     # tau_c used (n,)
+    contact_force: float            # f_c (N; 0 for the observer)
+    engaged: bool                   # reacting to a contact (reactive or stopped)
+    fail_safe: Optional[WatchdogStatus] = None
+    reason: str = ''
+
+
+def _finite(*arrays) -> bool:
+    return all(np.all(np.isfinite(a)) for a in arrays)
+
+
+class CollisionController:
+    """Operator command + contact estimate + strategy + fail-safe -> joint velocity command."""
+
+    def __init__(self, config: ControllerConfig, kinematics: ArmKinematics) -> None:
+        if config.admittance.n_joints != kinematics.n:
+            raise ValueError(f'the admittance has {config.admittance.n_joints} joints, the '
+                             f'model {kinematics.n} ({", ".join(kinematics.joints)})')
+        self.kinematics = kinematics
+        self.n = kinematics.n
+        self.observer = None
+        self.configure(config)
+
+    # -- configuration -----------------------------------------------------------------------
+
+    def configure(self, config: ControllerConfig) -> None:
+        """Take a new config; the strategy and observer restart (the inputs are kept)."""
+        if config.admittance.n_joints != self.n:
+            raise ValueError(f'the admittance must have {self.n} joints')
+        self.config = config
+        self.strategy = make_strategy(config.strategy, config.admittance)
+        self.observer = MomentumObserver(config.observer_config())
+        if not hasattr(self, 'watchdog'):
+            self.watchdog = ContactWatchdog(config.watchdog)
+            self._reset_inputs()
+        else:
+            self.watchdog.config = config.watchdog
+        self._torque_source = 'joint_states'
+        self._observed = None
+        self._t_observed: Optional[float] = None
+        self._last_output: Optional[ControlOutput] = None
+
+    def _reset_inputs(self) -> None:
+        n = self.n
+        self._t: Optional[float] = None          # time of the latest joint state
+        self._q = np.zeros(n)
+        self._qd = np.zeros(n)
+        self._state_ok = False
+        self._qd_c = np.zeros(n)
+        self._t_operator: Optional[float] = None
+        self._force = np.zeros(3)
+        self._point = np.zeros(3)
+        self._tau_sensor = np.zeros(n)
+        self._t_torque: Optional[float] = None
+        self._t_command: Optional[float] = None
+        self._period = self.config.default_period_s
+
+    def reset(self) -> None:
+        """Forget everything: inputs, strategy, observer, fail-safe."""
+        self.configure(self.config)
+        self.watchdog.reset()
+        self._reset_inputs()
+
+    def clear(self) -> None:
+        """Release a latched reaction (the operator acknowledges)."""
+        self.strategy.clear()
+
+    # -- inputs ------------------------------------------------------------------------------
+
+    @property
+    def time(self) -> Optional[float]:
+        return self._t
+
+    @property
+    def torque_source(self) -> str:
+        return self._torque_source
+
+    @property
+    def residual(self) -> np.ndarray:
+        return self.observer.residual
+
+    def _now(self) -> float:
+        return self._t if self._t is not None else 0.0
+
+    def operator_command(self, qd_c: Sequence[float]) -> Optional[str]:
+        """The operator's qd_c, received now; None, or 'wrong_length' / 'non_finite'."""
+        qd_c = np.asarray(qd_c, dtype=float).reshape(-1)
+        if qd_c.size != self.n:
+            return 'wrong_length'
+        self._t_operator = self._now()
+        if not _finite(qd_c):
+            self._qd_c = np.zeros(self.n)   # refused: the operator's input is lost -> stop
+            return 'non_finite'
+        self._qd_c = qd_c
+        return None
+
+    def contact_estimate(self, force: Sequence[float], wall: Optional[float] = None
+                         ) -> Optional[str]:
+        """F_c on the arm (world), received now (``wall``: the wall-clock time, see
+        :mod:`.fail_safe`); None, or 'non_finite' (not a sign of life)."""
+        force = np.asarray(force, dtype=float).reshape(3)
+        if not _finite(force):
+            return 'non_finite'
+        self._force = force
+        self.watchdog.heard(self._now(), wall)
+        return None
+
+    def contact_point(self, point: Sequence[float]) -> Optional[str]:
+        """x_c (world), received now; None, or 'non_finite'."""
+        point = np.asarray(point, dtype=float).reshape(3)
+        if not _finite(point):
+            return 'non_finite'
+        self._point = point
+        return None
+
+    def joint_torques(self, tau: Sequence[float]) -> Optional[str]:
+        """Measured joint torques (``/joint_torques``), received now; None or a refusal."""
+        tau = np.asarray(tau, dtype=float).reshape(-1)
+        if tau.size != self.n:
+            return 'wrong_length'
+        if not _finite(tau):
+            return 'non_finite'
+        self._tau_sensor = tau
+        self._t_torque = self._now()
+        return None
+
+    def joint_state(self, t: float, q: Sequence[float], qd: Sequence[float],
+                    effort: Optional[Sequence[float]] = None) -> Optional[str]:
+        """The arm's state at time t; None, or 'non_finite' / 'time_reset' (all restarted)."""
+        reason = None
+        if self._t is not None and t < self._t - 1e-9:
+            self.reset()
+            reason = 'time_reset'
+        q = np.asarray(q, dtype=float).reshape(self.n)
+        qd = np.asarray(qd, dtype=float).reshape(self.n)
+        self._t = float(t)
+        if not _finite(q, qd, [t]):
+            self._state_ok = False
+            return 'non_finite'
+        self._q, self._qd, self._state_ok = q, qd, True
+        if self.config.contact_source == 'observer' and (
+                self._t_observed is None or self._t > self._t_observed):   # not on a repeat
+            reason = self._observe(q, qd, effort) or reason
+        return reason
+
+    def _observe(self, q: np.ndarray, qd: np.ndarray, effort: Optional[Sequence[float]]
+                 ) -> Optional[str]:
+        fresh = (self._t_torque is not None
+                 and self._t - self._t_torque <= self.config.torque_timeout_s)
+        source = 'joint_torques' if fresh else 'joint_states'
+        if source != self._torque_source:
+            self.observer.reset()
+            self._t_observed = None
+            self._torque_source = source
+        if source == 'joint_torques':
+            tau_m = self._tau_sensor
+        else:
+            if effort is None or len(effort) != self.n:
+                self._observed = None
+                return 'no_effort'
+            tau_m = np.asarray(effort, dtype=float)
+        mass, bias = self.kinematics.dynamics(q, qd)
+        dt = self._t - self._t_observed if self._t_observed is not None else 0.0
+        out = self.observer.update(q, qd, tau_m, dt, mass_matrix=mass, bias=bias)
+        self._t_observed = self._t
+        self._observed = out if out.ok else None
+        return None if out.ok or out.reason == 'initialised' else 'non_finite'
+
+    # -- the control step --------------------------------------------------------------------
+
+    def operator_velocity(self) -> np.ndarray:
+        """qd_c now: the latest command, or zero if the operator is silent."""
+        if (self._t_operator is None
+                or self._now() - self._t_operator > self.config.operator_timeout_s):
+            return np.zeros(self.n)
+        return self._qd_c
+
+    def operator_age(self) -> float:
+        """s since the operator's last command (inf if none yet)."""
+        return math.inf if self._t_operator is None else self._now() - self._t_operator
+
+    def _contact_input(self) -> ContactInput:
+        if self.config.contact_source == 'observer':
+            if self._observed is None:
+                return ContactInput.none(self.n)
+            return self._observed.as_contact_input(0.0)
+        tau_c = self.kinematics.external_torque(self._q, self._force, self._point)  # Eq. 4
+        return ContactInput(tau_c, float(np.linalg.norm(self._force)))
+
+    def command(self, wall: Optional[float] = None) -> ControllerStep:
+        """The joint velocity command for the latest joint state (``wall``: the wall-clock
+        time, for the fail-safe; None in a batch run)."""
+        n = self.n
+        zero = np.zeros(n)
+        if self._t is None:
+            return ControllerStep(zero, WAITING, zero, 0.0, False, None, 'no joint state yet')
+        t = self._t
+        if self._t_command is not None and t > self._t_command:
+            dt = min(t - self._t_command, self.config.max_step_s)
+            self._period = dt
+        else:
+            dt = self._period
+        self._t_command = t
+        if not self._state_ok:
+            return ControllerStep(zero, Mode.REFUSED.value, zero, 0.0, self.strategy.engaged,
+                                  None, 'non-finite joint state: holding zero velocity')
+        qd_c = self.operator_velocity()
+        if self.config.contact_source == 'estimate':
+            last = self._last_output
+            demand = last.joint_velocity if (last is not None and last.engaged) else qd_c
+            status = self.watchdog.check(t, self._qd, demand, wall)
+            if status.hold:
+                mode = FAIL_SAFE if status.tripped else HOLD
+                return ControllerStep(zero, mode, zero, 0.0, self.strategy.engaged, status,
+                                      status.message)
+        contact = self._contact_input()
+        out = self.strategy.update(self._q, self._qd, qd_c, contact, dt)
+        self._last_output = out
+        reason = out.reason
+        if reason and contact.detected is not None and out.engaged:
+            r = np.abs(contact.external_torque)
+            j = int(np.argmax(np.where(self.config.admittance.driven, r, -1.0)))
+            reason = (f'{out.mode.value}: tau-observer |r_{j + 1}| = {r[j]:.3g} N m >= '
+                      f'{self.config.observer_threshold:.3g} N m')
+        return ControllerStep(out.joint_velocity, out.mode.value, out.external_torque,
+                              out.contact_force, out.engaged, None, reason)

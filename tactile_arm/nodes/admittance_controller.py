@@ -1,0 +1,320 @@
+"""admittance_controller: collision reaction on the contact estimate (paper 001, Sec. III).
+
+A thin adapter over :class:`tactile_arm.control.controller.CollisionController`: the operator's
+command (``/teleop/joint_velocity``, qd_c) is passed through until a contact is detected, then
+the strategy (``reactive``: the admittance of Eqs. 3-6; ``stop``: halt; ``none``) takes over.
+The contact comes from ``/contact/wrench`` + ``/contact/point`` (world frame, force on the arm;
+tau_c = J_c^T F_c with J_c from the MJCF, Eq. 4) or, with ``contact_source:=observer``, from the
+tau-observer on the joint torques (the stiff link, Sec. IV-C).
+
+One command per ``joint_states_per_command`` joint states (500 Hz on the driver's 1 kHz), on
+``/joint_velocity_controller/commands``: the freshest state, the same in real time and in the
+driver's lockstep mode (which advances 2 steps per command). A silent contact estimate while the
+arm moves trips the fail-safe: zero velocity and an ERROR on ``/diagnostics`` until it resumes.
+
+Outputs for the experiments: ``~/mode`` (std_msgs/String, latched, on change: pass_through,
+reactive, stopped, refused, fail_safe, hold) and ``~/commanded_velocity`` (sensor_msgs/
+JointState stamped with the joint state it answers: velocity = qd_d, effort = tau_c).
+Service ``~/clear`` (std_srvs/Trigger) releases a latched reaction.
+"""
+
+import sys
+import time
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped, WrenchStamped
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import Trigger
+
+from tactile_arm.control.contact_model import ArmKinematics
+from tactile_arm.control.controller import (
+    CollisionController, ControllerStep, FAIL_SAFE, HOLD, WAITING)
+from tactile_arm.control.node_config import (
+    ADMITTANCE_CONTROLLER_PARAMS, check_controller_params, controller_config)
+from tactile_arm.ros import diagnostics as diag
+from tactile_arm.ros.conversions import from_time, to_time
+from tactile_arm.ros.node_main import run_node
+from tactile_arm.ros.parameters import declare
+from tactile_arm.ros.qos import COMMAND, LATCHED, STREAM
+
+COMMAND_TOPIC = '/joint_velocity_controller/commands'
+WARN_THROTTLE_S = 1.0
+HOLD_LOG_THROTTLE_S = 10.0
+ENGAGED = ('reactive', 'stopped')
+CONTACT_FRAMES = ('', 'world')
+
+
+class AdmittanceController(Node):
+    """Operator command + contact estimate -> strategy -> joint velocity command."""
+
+    def __init__(self) -> None:
+        super().__init__('admittance_controller')
+        self.params = declare(self, ADMITTANCE_CONTROLLER_PARAMS,
+                              on_change=self.parameters_changed, check=check_controller_params)
+        p = self.params
+        self.kinematics = ArmKinematics.for_scenario(p['scenario'], p['link'], p['contact_body'])
+        self.controller = CollisionController(controller_config(p), self.kinematics)
+        self.joint_names = list(self.kinematics.joints)
+        self.counts = diag.Counts()
+        self._index_cache: Dict[Tuple[str, ...], Optional[List[int]]] = {}
+        self._last_stamp = None
+        self._states = 0
+        self._last_command: Optional[Float64MultiArray] = None
+        self._last_step: Optional[ControllerStep] = None
+        self._mode = ''
+        self._engaged_since = float('nan')
+
+        self.command_pub = self.create_publisher(Float64MultiArray, COMMAND_TOPIC, COMMAND)
+        self.mode_pub = self.create_publisher(String, '~/mode', LATCHED)
+        self.commanded_pub = self.create_publisher(JointState, '~/commanded_velocity', STREAM)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.joint_state_sub = self.create_subscription(
+            JointState, '/joint_states', self.joint_states_callback, STREAM)
+        self.teleop_sub = self.create_subscription(
+            Float64MultiArray, '/teleop/joint_velocity', self.teleop_callback, COMMAND)
+        self.wrench_sub = self.create_subscription(
+            WrenchStamped, '/contact/wrench', self.contact_wrench_callback, STREAM)
+        self.point_sub = self.create_subscription(
+            PointStamped, '/contact/point', self.contact_point_callback, STREAM)
+        self.torque_sub = self.create_subscription(
+            JointState, '/joint_torques', self.joint_torques_callback, STREAM)
+        self.clear_srv = self.create_service(Trigger, '~/clear', self.clear_callback)
+        self.diag_timer = self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.publish_mode(WAITING)
+        self.get_logger().info(
+            f'{p["strategy"]} strategy on {p["scenario"]} ({self.kinematics.model.nv} DoF '
+            f'model, link {p["link"]}, J_c on body {p["contact_body"]}), contact from '
+            f'{p["contact_source"]}, M={list(p["inertia"])}, C={list(p["damping"])}, '
+            f'eps_c={p["eps_c"]:g} N')
+
+    # --- parameters --------------------------------------------------------------------------
+    def parameters_changed(self, changed: Dict[str, Any]) -> None:
+        if 'diagnostics_period_s' in changed:
+            self.diag_timer.cancel()
+            self.destroy_timer(self.diag_timer)
+            self.diag_timer = self.create_timer(
+                self.params['diagnostics_period_s'], self.publish_diagnostics,
+                clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if changed.keys() - {'diagnostics_period_s', 'joint_states_per_command'}:
+            self.controller.configure(controller_config(self.params))
+            self.get_logger().warn(f'parameters changed ({", ".join(sorted(changed))}): the '
+                                   f'{self.params["strategy"]} strategy restarts')
+
+    # --- inputs ------------------------------------------------------------------------------
+    def reject(self, key: str, message: str) -> None:
+        self.counts[key] += 1
+        self.get_logger().warn(f'{message} (x{self.counts[key]})',
+                               throttle_duration_sec=WARN_THROTTLE_S)
+
+    def _indices(self, names: Sequence[str]) -> Optional[List[int]]:
+        key = tuple(names)
+        if key not in self._index_cache:
+            try:
+                self._index_cache[key] = [key.index(j) for j in self.joint_names]
+            except ValueError:
+                self._index_cache[key] = None
+        return self._index_cache[key]
+
+    def joint_states_callback(self, msg: JointState) -> None:
+        idx = self._indices(msg.name)
+        n = len(msg.name)
+        if idx is None or len(msg.position) != n or len(msg.velocity) != n:
+            self.reject('joint_states_wrong_joints',
+                        f'/joint_states refused: needs position and velocity of '
+                        f'{", ".join(self.joint_names)}')
+            return
+        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        repeated = stamp == self._last_stamp
+        self._last_stamp = stamp
+        self.counts['joint_states'] += 1
+        effort = [msg.effort[i] for i in idx] if len(msg.effort) == n else None
+        reason = self.controller.joint_state(from_time(msg.header.stamp),
+                                             [msg.position[i] for i in idx],
+                                             [msg.velocity[i] for i in idx], effort)
+        if reason == 'time_reset':
+            self._states = 0
+            self.get_logger().warn('joint state time went backwards (world reset?): the '
+                                   'controller restarts')
+        elif reason is not None:
+            self.reject(f'joint_states_{reason}', f'/joint_states: {reason} refused')
+        if repeated:
+            # the lockstep driver announcing its state again: our command did not arrive
+            if self._last_command is not None:
+                self.command_pub.publish(self._last_command)
+                return
+        else:
+            self._states += 1
+            if (self._states - 1) % self.params['joint_states_per_command']:
+                return
+        try:
+            self.control_step(msg)
+        except RCLError:
+            if self.context.ok():
+                raise   # a shutdown (Ctrl-C) mid-callback invalidates the publishers: quiet
+
+    def teleop_callback(self, msg: Float64MultiArray) -> None:
+        reason = self.controller.operator_command(msg.data)
+        if reason is not None:
+            then = ('operator command set to zero' if reason == 'non_finite'
+                    else 'previous command kept')
+            self.reject(f'operator_{reason}', f'/teleop/joint_velocity: {reason} command '
+                        f'refused (needs {len(self.joint_names)} finite values); {then}')
+
+    def contact_wrench_callback(self, msg: WrenchStamped) -> None:
+        if msg.header.frame_id not in CONTACT_FRAMES:
+            self.reject('contact_wrong_frame', f'/contact/wrench in frame '
+                        f'{msg.header.frame_id!r} refused: the controller needs "world"')
+            return
+        f = msg.wrench.force
+        reason = self.controller.contact_estimate((f.x, f.y, f.z), time.monotonic())
+        if reason is not None:
+            self.reject(f'contact_{reason}', f'/contact/wrench with NaN or Inf refused (not a '
+                        'sign of life for the fail-safe)')
+        else:
+            self.counts['contact_estimates'] += 1
+
+    def contact_point_callback(self, msg: PointStamped) -> None:
+        if msg.header.frame_id not in CONTACT_FRAMES:
+            self.reject('contact_point_wrong_frame', f'/contact/point in frame '
+                        f'{msg.header.frame_id!r} refused: the controller needs "world"')
+            return
+        p = msg.point
+        reason = self.controller.contact_point((p.x, p.y, p.z))
+        if reason is not None:
+            self.reject(f'contact_point_{reason}', '/contact/point with NaN or Inf refused')
+
+    def joint_torques_callback(self, msg: JointState) -> None:
+        idx = self._indices(msg.name)
+        if idx is None or len(msg.effort) != len(msg.name):
+            self.reject('joint_torques_wrong_joints', '/joint_torques refused: needs the '
+                        f'effort of {", ".join(self.joint_names)}')
+            return
+        reason = self.controller.joint_torques([msg.effort[i] for i in idx])
+        if reason is not None:
+            self.reject(f'joint_torques_{reason}', f'/joint_torques: {reason} refused')
+
+    def clear_callback(self, request, response):
+        was = self.controller.strategy.engaged
+        self.controller.clear()
+        response.success = True
+        response.message = ('reaction released: the operator command passes again' if was
+                            else 'no reaction to release')
+        self.get_logger().info(response.message)
+        return response
+
+    # --- the control step --------------------------------------------------------------------
+    def control_step(self, state: JointState) -> None:
+        step = self.controller.command(time.monotonic())
+        command = Float64MultiArray(data=step.joint_velocity.tolist())
+        self.command_pub.publish(command)
+        self._last_command = command
+        self._last_step = step
+        self.counts['commands'] += 1
+        commanded = JointState()
+        commanded.header.stamp = state.header.stamp
+        commanded.name = self.joint_names
+        commanded.velocity = command.data
+        commanded.effort = step.external_torque.tolist()
+        self.commanded_pub.publish(commanded)
+        if step.mode != self._mode:
+            self.mode_changed(step)
+
+    def mode_changed(self, step: ControllerStep) -> None:
+        old = self._mode
+        t = self.controller.time or 0.0
+        self.publish_mode(step.mode)
+        log = self.get_logger()
+        if step.mode in ENGAGED and old not in ENGAGED:
+            self.counts['engagements'] += 1
+            self._engaged_since = t
+        if step.mode == FAIL_SAFE:
+            self.counts['fail_safe_trips'] += 1
+            log.error(f't={t:.3f} s: {step.reason}')
+        elif old == FAIL_SAFE:
+            log.info(f't={t:.3f} s: contact estimate back: fail-safe cleared ({step.mode})')
+        elif step.mode == 'refused':
+            log.warn(f't={t:.3f} s: {step.reason}', throttle_duration_sec=WARN_THROTTLE_S)
+        elif step.mode == HOLD:
+            log.info(f't={t:.3f} s: {step.reason}', throttle_duration_sec=HOLD_LOG_THROTTLE_S)
+        elif old == HOLD and step.mode == 'pass_through':
+            pass   # the estimate is there again; nothing to say
+        else:
+            log.info(f't={t:.3f} s: {old or "start"} -> {step.mode}'
+                     + (f' ({step.reason})' if step.reason else ''))
+        if step.mode == FAIL_SAFE or old == FAIL_SAFE:
+            self.publish_diagnostics()   # say so now, not at the next period
+
+    def publish_mode(self, mode: str) -> None:
+        self._mode = mode
+        self.mode_pub.publish(String(data=mode))
+
+    # --- diagnostics -------------------------------------------------------------------------
+    def publish_diagnostics(self) -> None:
+        c, p, ctl = self.counts, self.params, self.controller
+        t = ctl.time or 0.0
+        step = self._last_step
+        status = step.fail_safe if step is not None else None
+        wd = ctl.watchdog
+        if p['contact_source'] != 'estimate':
+            contact_level, contact_msg = diag.OK, 'not used (contact_source: observer)'
+        elif wd.tripped:
+            contact_level, contact_msg = diag.ERROR, status.message if status else 'fail-safe'
+        elif status is not None and status.hold:
+            contact_level, contact_msg = diag.WARN, status.message
+        elif c['contact_non_finite'] or c['contact_wrong_frame'] or c['contact_point_non_finite']:
+            contact_level, contact_msg = diag.WARN, 'refused estimates (see counts)'
+        else:
+            contact_level, contact_msg = diag.OK, 'ok'
+        refused = sum(v for k, v in c.items() if k.startswith(('joint_states_', 'operator_',
+                                                               'joint_torques_')))
+        tau_c = step.external_torque if step is not None else [0.0]
+        qd_d = step.joint_velocity if step is not None else [0.0]
+        age = wd.age(t)
+        statuses = [
+            diag.status('admittance_controller: control',
+                        diag.WARN if self._mode == 'refused' else diag.OK,
+                        f'{p["strategy"]}: {self._mode}',
+                        {'strategy': p['strategy'], 'mode': self._mode,
+                         'contact_source': p['contact_source'], 'sim_time_s': t,
+                         'commands': c['commands'], 'engagements': c['engagements'],
+                         'engaged_since_s': self._engaged_since,
+                         'qd_d_1': float(qd_d[0]), 'tau_c_1': float(tau_c[0]),
+                         'f_c_N': step.contact_force if step is not None else 0.0,
+                         'observer_residual_1': float(ctl.residual[0]),
+                         'observer_torque_source': ctl.torque_source}),
+            diag.status('admittance_controller: contact estimate', contact_level, contact_msg,
+                        {'age_ms': 1e3 * age if age != float('inf') else -1.0,
+                         'timeout_ms': 1e3 * ctl.config.watchdog.timeout_s,
+                         'fail_safe': wd.tripped, 'fail_safe_trips': wd.trips,
+                         'received': c['contact_estimates'],
+                         'non_finite': c['contact_non_finite'],
+                         'wrong_frame': c['contact_wrong_frame'],
+                         'point_non_finite': c['contact_point_non_finite']}),
+            diag.status('admittance_controller: inputs', diag.WARN if refused else diag.OK,
+                        f'{refused} refused inputs' if refused else 'ok',
+                        {'joint_states': c['joint_states'],
+                         'joint_states_refused': c['joint_states_wrong_joints']
+                         + c['joint_states_non_finite'],
+                         'operator_age_ms': (1e3 * ctl.operator_age()
+                                             if ctl.operator_age() != float('inf') else -1.0),
+                         'operator_non_finite': c['operator_non_finite'],
+                         'operator_wrong_length': c['operator_wrong_length'],
+                         'joint_torques_refused': c['joint_torques_wrong_joints']
+                         + c['joint_torques_non_finite'] + c['joint_torques_wrong_length']}),
+        ]
+        self.diag_pub.publish(diag.array(to_time(t), statuses))
+
+
+def main(args=None) -> None:
+    sys.exit(run_node(AdmittanceController, 'admittance_controller', args,
+                      events_executor=True))
+
+
+if __name__ == '__main__':
+    main()

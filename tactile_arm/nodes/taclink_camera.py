@@ -1,0 +1,179 @@
+"""taclink_camera: the two TacLink cameras (paper 001, Sec. II-A) as a node.
+
+A thin adapter over ``tactile_arm.taclink.renderer.TacLinkRenderer`` (markers on the inner
+skin under each node, fisheye projection, occlusion, blur, shading, noise):
+
+- in: ``/sim/taclink/nodes`` (PointCloud2 x, y, z, dx, dy, dz float32, frame ``taclink``: the
+  skin node positions x_i and d_i = x_i - x_i^o, Eq. 1; from ``arm_driver`` at its
+  ``skin_nodes_rate_hz``);
+- out, one frame pair per accepted cloud, stamped with the cloud's stamp:
+  ``/taclink/cam0/image_raw``, ``/taclink/cam1/image_raw`` (sensor_msgs/Image, ``mono8``,
+  ``width`` x ``height``, frame_id ``taclink_cam0`` / ``taclink_cam1``) and
+  ``/taclink/camN/camera_info`` (sensor_msgs/CameraInfo from the calibration YAML, scaled to
+  the resolution); ``/diagnostics``.
+
+A cloud with the wrong point count or fields, another frame, NaN/Inf or a node displaced
+beyond ``max_node_displacement_m`` is refused with a throttled warning and counted on
+``/diagnostics``; no image is made from it.
+"""
+
+import sys
+import time
+from typing import Any, Dict, List
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2
+
+from tactile_arm.resources import share_dir
+from tactile_arm.ros import diagnostics as diag
+from tactile_arm.ros.conversions import read_point_cloud
+from tactile_arm.ros.node_main import run_node
+from tactile_arm.ros.parameters import declare
+from tactile_arm.ros.qos import STREAM
+from tactile_arm.taclink.camera import CameraIntrinsics, taclink_cameras
+from tactile_arm.taclink.geometry import BarrelGeometry
+from tactile_arm.taclink.node_config import (
+    CAMERA_FRAMES, camera_intrinsics, check_node_cloud, render_config, TACLINK_CAMERA_PARAMS)
+from tactile_arm.taclink.renderer import ENCODING, TacLinkRenderer
+
+NODES_TOPIC = '/sim/taclink/nodes'
+WARN_THROTTLE_S = 2.0
+REFUSALS = ('malformed', 'wrong_fields', 'wrong_frame', 'wrong_count', 'non_finite',
+            'implausible')
+
+
+class TacLinkCamera(Node):
+    """Both TacLink camera images from the driver's skin node positions."""
+
+    def __init__(self) -> None:
+        super().__init__('taclink_camera')
+        self.params = declare(self, TACLINK_CAMERA_PARAMS, on_change=self.parameters_changed)
+        self.geometry = BarrelGeometry()
+        self.rest_positions = self.geometry.node_rest_positions()
+        self.intrinsics = camera_intrinsics(self.params, share_dir() / 'config')
+        self.cameras = taclink_cameras(self.geometry, self.intrinsics)
+        self.build_renderer()
+        self.counts = diag.Counts()
+        self.info_msgs = [camera_info(k, frame) for k, frame in zip(self.intrinsics,
+                                                                    CAMERA_FRAMES)]
+        self.image_pubs = [self.create_publisher(Image, f'/taclink/cam{i}/image_raw', STREAM)
+                           for i in range(2)]
+        self.info_pubs = [self.create_publisher(CameraInfo, f'/taclink/cam{i}/camera_info',
+                                                STREAM) for i in range(2)]
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.nodes_sub = self.create_subscription(PointCloud2, NODES_TOPIC,
+                                                  self.nodes_callback, STREAM)
+        self._period_render_s: List[float] = []
+        self._period_restamped: List[int] = []
+        self._diag_wall = time.monotonic()
+        self._diag_frames = 0
+        self._diag_refused = 0
+        self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
+                                            self.diagnostics_callback)
+        k = self.intrinsics[0]
+        self.get_logger().info(
+            f'TacLink cameras {k.width}x{k.height} {ENCODING}, f = {k.fx:.1f} px, '
+            f'{self.geometry.n_nodes} skin nodes from {NODES_TOPIC}')
+
+    def build_renderer(self) -> None:
+        self.renderer = TacLinkRenderer(self.geometry, self.cameras, render_config(self.params))
+
+    def parameters_changed(self, changed: Dict[str, Any]) -> None:
+        if changed.keys() - {'max_node_displacement_m'}:
+            self.build_renderer()
+
+    # --- input -------------------------------------------------------------------------------
+    def nodes_callback(self, msg: PointCloud2) -> None:
+        self.counts['clouds_received'] += 1
+        try:
+            names, data = read_point_cloud(msg)
+        except ValueError as exc:
+            self.reject('malformed', f'node cloud refused: {exc}')
+            return
+        bad = check_node_cloud(names, data, msg.header.frame_id, self.rest_positions,
+                               self.params['max_node_displacement_m'])
+        if bad is not None:
+            self.reject(bad[0], f'node cloud refused: {bad[1]}')
+            return
+        start = time.perf_counter()
+        images = self.renderer.render_nodes(data[:, :3].astype(np.float64))
+        self._period_render_s.append(time.perf_counter() - start)
+        self._period_restamped.append(sum(r.last_restamped for r in self.renderer.renderers))
+        stamp = msg.header.stamp
+        for i, image in enumerate(images):
+            self.image_pubs[i].publish(image_message(stamp, CAMERA_FRAMES[i], image))
+            info = self.info_msgs[i]
+            info.header.stamp = stamp
+            self.info_pubs[i].publish(info)
+        self.counts['frame_pairs'] += 1
+
+    def reject(self, key: str, message: str) -> None:
+        self.counts[f'refused_{key}'] += 1
+        self.get_logger().warn(f'{message} (x{self.counts[f"refused_{key}"]})',
+                               throttle_duration_sec=WARN_THROTTLE_S)
+
+    # --- diagnostics -------------------------------------------------------------------------
+    def diagnostics_callback(self) -> None:
+        c = self.counts
+        now = time.monotonic()
+        wall = max(now - self._diag_wall, 1e-9)
+        refused = sum(c[f'refused_{k}'] for k in REFUSALS)
+        new_refused = refused - self._diag_refused
+        frames = c['frame_pairs'] - self._diag_frames
+        render = np.array(self._period_render_s) * 1e3
+        restamped = np.array(self._period_restamped)
+        self._diag_wall, self._diag_frames, self._diag_refused = now, c['frame_pairs'], refused
+        self._period_render_s.clear()
+        self._period_restamped.clear()
+        if new_refused:
+            level, message = diag.WARN, f'{new_refused} node clouds refused'
+        elif not c['clouds_received']:
+            level, message = diag.WARN, f'waiting for {NODES_TOPIC}'
+        else:
+            level, message = diag.OK, f'{frames / wall:.0f} frame pairs/s'
+        values = {'frame_pairs': c['frame_pairs'], 'clouds_received': c['clouds_received'],
+                  'refused': refused, 'frame_pairs_per_s': frames / wall,
+                  'render_ms_mean': float(render.mean()) if render.size else 0.0,
+                  'render_ms_max': float(render.max()) if render.size else 0.0,
+                  'restamped_markers_mean': float(restamped.mean()) if restamped.size else 0.0}
+        values.update({f'refused_{k}': c[f'refused_{k}'] for k in REFUSALS})
+        status = diag.status('taclink_camera: images', level, message, values)
+        self.diag_pub.publish(diag.array(self.get_clock().now().to_msg(), [status]))
+
+
+def image_message(stamp, frame_id: str, image: np.ndarray) -> Image:
+    """sensor_msgs/Image (mono8) of a uint8 array; ``data`` as bytes (an ndarray costs ~5 ms)."""
+    msg = Image()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.height, msg.width = image.shape
+    msg.encoding = ENCODING
+    msg.is_bigendian = 0
+    msg.step = image.shape[1]
+    msg.data = image.tobytes()
+    return msg
+
+
+def camera_info(intrinsics: CameraIntrinsics, frame_id: str) -> CameraInfo:
+    """sensor_msgs/CameraInfo of a calibration (K, D, R, P as in its camera_info YAML)."""
+    info = intrinsics.to_camera_info_dict()
+    msg = CameraInfo()
+    msg.header.frame_id = frame_id
+    msg.width = info['image_width']
+    msg.height = info['image_height']
+    msg.distortion_model = info['distortion_model']
+    msg.d = list(info['distortion_coefficients']['data'])
+    msg.k = list(info['camera_matrix']['data'])
+    msg.r = list(info['rectification_matrix']['data'])
+    msg.p = list(info['projection_matrix']['data'])
+    return msg
+
+
+def main(args=None) -> None:
+    sys.exit(run_node(TacLinkCamera, 'taclink_camera', args, events_executor=True))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,235 @@
+"""teleop: the operator's master arm (paper 001's qd_c, Eq. 6).
+
+``mode:=scripted`` (default) plays a joint-velocity profile from YAML (``profile_file``: a path
+or a name in ``config/teleop_profiles/``; :mod:`tactile_arm.control.teleop_profiles`), from the
+node's first tick; ``~/restart`` (std_srvs/Trigger) plays it again from the start.
+``mode:=interactive`` reads keys from the terminal (raw tty via termios;
+:mod:`tactile_arm.control.teleop_keys` lists them) and refuses to start when stdin is not a tty.
+
+Publishes ``/teleop/joint_velocity`` (std_msgs/Float64MultiArray) at ``rate_hz`` on the node's
+clock (sim time with ``use_sim_time``: nothing is sent before the first ``/clock``). Shows the
+operator the contact force vector of ``/contact/wrench`` and the controller's mode in a status
+line (``status_rate_hz``, on a terminal; at most once a second in the log otherwise).
+"""
+
+import atexit
+import math
+import os
+import select
+import sys
+import termios
+import tty
+from typing import Any, Dict, Optional
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import Trigger
+
+from tactile_arm.control.node_config import (
+    check_teleop_params, status_period, TELEOP_PARAMS, teleop_profile)
+from tactile_arm.control.teleop_keys import decode_keys, KEY_HELP, KeyJog, status_line
+from tactile_arm.ros import diagnostics as diag
+from tactile_arm.ros.conversions import to_time
+from tactile_arm.ros.node_main import run_node
+from tactile_arm.ros.parameters import declare
+from tactile_arm.ros.qos import COMMAND, LATCHED, STREAM
+
+KEY_POLL_S = 0.02
+LOG_STATUS_PERIOD_S = 1.0
+
+
+class RawTerminal:
+    """stdin in cbreak mode (keys without Enter, no echo; Ctrl-C still interrupts), restored
+    on :meth:`restore` and at exit."""
+
+    def __init__(self, fd: int) -> None:
+        self.fd = fd
+        self._saved = termios.tcgetattr(fd)
+        tty.setcbreak(fd)
+        atexit.register(self.restore)
+
+    def read(self) -> bytes:
+        """The bytes typed since the last call (never blocks)."""
+        data = b''
+        while select.select([self.fd], [], [], 0.0)[0]:
+            chunk = os.read(self.fd, 64)
+            if not chunk:
+                return data + b'\x04'   # end of input: quit
+            data += chunk
+        return data
+
+    def restore(self) -> None:
+        if self._saved is not None:
+            termios.tcsetattr(self.fd, termios.TCSADRAIN, self._saved)
+            self._saved = None
+
+
+class Teleop(Node):
+    """Scripted profiles or interactive keys -> /teleop/joint_velocity; contact force shown."""
+
+    def __init__(self) -> None:
+        super().__init__('teleop')
+        self.params = declare(self, TELEOP_PARAMS, on_change=self.parameters_changed,
+                              check=check_teleop_params)
+        p = self.params
+        self.interactive = p['mode'] == 'interactive'
+        self.terminal: Optional[RawTerminal] = None
+        self.profile = None
+        self.keys: Optional[KeyJog] = None
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        if self.interactive:
+            if not sys.stdin.isatty():
+                raise ValueError('mode interactive needs a terminal: stdin is not a tty (run '
+                                 '`tactile-arm run teleop --ros-args -p mode:=interactive` in a '
+                                 'terminal of its own, or use mode:=scripted)')
+            self.keys = KeyJog(p['n_joints'], p['jog_joint'], p['jog_speed'],
+                               p['jog_speed_step'], p['max_jog_speed'])
+            self.terminal = RawTerminal(sys.stdin.fileno())
+            self.key_timer = self.create_timer(KEY_POLL_S, self.read_keys, clock=steady)
+        else:
+            self.profile = teleop_profile(p)
+        self._t0: Optional[float] = None
+        self._t = 0.0
+        self._qd_c = np.zeros(p['n_joints'])
+        self._force: Optional[np.ndarray] = None
+        self._controller_mode = ''
+        self._ended = False
+        self._commands = 0
+        self.tty_out = sys.stdout.isatty()
+
+        self.command_pub = self.create_publisher(Float64MultiArray, '/teleop/joint_velocity',
+                                                 COMMAND)
+        self.wrench_sub = self.create_subscription(
+            WrenchStamped, '/contact/wrench', self.contact_wrench_callback, STREAM)
+        self.mode_sub = self.create_subscription(
+            String, '/admittance_controller/mode', self.controller_mode_callback, LATCHED)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.restart_srv = self.create_service(Trigger, '~/restart', self.restart_callback)
+        self.diag_timer = self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
+                                            clock=steady)
+        self.timer = self.create_timer(1.0 / p['rate_hz'], self.publish_command)
+        self.status_timer = None
+        if math.isfinite(status_period(p['status_rate_hz'])):
+            self.status_timer = self.create_timer(status_period(p['status_rate_hz']),
+                                                  self.show_status, clock=steady)
+        what = (f'interactive ({KEY_HELP})' if self.interactive else
+                f'scripted profile {self.profile.name or p["profile_file"]} '
+                f'({self.profile.duration:g} s)')
+        self.get_logger().info(f'{what}, {p["rate_hz"]:g} Hz on /teleop/joint_velocity')
+
+    # --- parameters --------------------------------------------------------------------------
+    def parameters_changed(self, changed: Dict[str, Any]) -> None:
+        p = self.params
+        if 'profile_file' in changed and not self.interactive:
+            self.profile = teleop_profile(p)
+            self._t0 = None
+            self._ended = False
+            self.get_logger().info(f'profile {p["profile_file"]} loaded: it starts now')
+        if self.keys is not None:
+            self.keys.speed = p['jog_speed']
+            self.keys.speed_step = p['jog_speed_step']
+            self.keys.max_speed = p['max_jog_speed']
+            if 'jog_joint' in changed:
+                self.keys.joint = p['jog_joint']
+                self.keys.direction = 0
+        if 'status_rate_hz' in changed:
+            if self.status_timer is not None:
+                self.destroy_timer(self.status_timer)
+                self.status_timer = None
+            if math.isfinite(status_period(p['status_rate_hz'])):
+                self.status_timer = self.create_timer(
+                    status_period(p['status_rate_hz']), self.show_status,
+                    clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    # --- inputs ------------------------------------------------------------------------------
+    def contact_wrench_callback(self, msg: WrenchStamped) -> None:
+        f = msg.wrench.force
+        self._force = np.array([f.x, f.y, f.z])
+
+    def controller_mode_callback(self, msg: String) -> None:
+        self._controller_mode = msg.data
+
+    def restart_callback(self, request, response):
+        self._t0 = None
+        self._ended = False
+        if self.keys is not None:
+            self.keys.direction = 0
+        response.success = True
+        response.message = 'jog stopped' if self.interactive else 'profile restarts now'
+        self.get_logger().info(response.message)
+        return response
+
+    def read_keys(self) -> None:
+        for key in decode_keys(self.terminal.read()):
+            action = self.keys.press(key)
+            if action == 'quit':
+                self.command_pub.publish(Float64MultiArray(data=[0.0] * self.params['n_joints']))
+                self.get_logger().info('quit: zero command sent')
+                self.context.try_shutdown()
+                return
+            if action is not None:
+                self._qd_c = self.keys.velocity
+                self.show_status()
+
+    # --- outputs -----------------------------------------------------------------------------
+    def publish_command(self) -> None:
+        t = self.get_clock().now().nanoseconds * 1e-9
+        self._t = t
+        if self.interactive:
+            qd_c = self.keys.velocity
+        else:
+            if self._t0 is None:
+                self._t0 = t
+                self.get_logger().info(f't={t:.3f} s: profile starts')
+            elapsed = t - self._t0
+            qd_c = self.profile.velocity(elapsed)
+            if not self._ended and elapsed >= self.profile.duration:
+                self._ended = True
+                self.get_logger().info(f't={t:.3f} s: profile ended ({self.profile.after})')
+        self._qd_c = qd_c
+        self.command_pub.publish(Float64MultiArray(data=qd_c.tolist()))
+        self._commands += 1
+
+    def publish_diagnostics(self) -> None:
+        if self._commands:
+            level, message = diag.OK, ('interactive' if self.interactive
+                                       else f'playing {self.profile.name}')
+        else:
+            level, message = diag.WARN, 'no command sent yet (waiting for the clock: /clock?)'
+        values = {'mode': self.params['mode'], 'commands': self._commands, 'sim_time_s': self._t,
+                  'qd_c': ' '.join(f'{v:+.3f}' for v in self._qd_c)}
+        if not self.interactive:
+            values['profile'] = self.profile.name or self.params['profile_file']
+            values['elapsed_s'] = self._t - self._t0 if self._t0 is not None else 0.0
+        self.diag_pub.publish(diag.array(to_time(self._t),
+                                         [diag.status('teleop: operator', level, message,
+                                                      values)]))
+
+    def show_status(self) -> None:
+        label = (f'jog j{self.keys.joint + 1} at {self.keys.speed:.2f} rad/s'
+                 if self.keys is not None else '')
+        line = status_line(self._t, self._qd_c, self._force, self._controller_mode, label)
+        if self.tty_out:
+            sys.stdout.write('\r\033[K' + line)
+            sys.stdout.flush()
+        else:
+            self.get_logger().info(line, throttle_duration_sec=LOG_STATUS_PERIOD_S)
+
+    def destroy_node(self) -> None:
+        if self.terminal is not None:
+            self.terminal.restore()
+            if self.tty_out:
+                sys.stdout.write('\n')
+        super().destroy_node()
+
+
+def main(args=None) -> None:
+    sys.exit(run_node(Teleop, 'teleop', args, events_executor=True))
+
+
+if __name__ == '__main__':
+    main()

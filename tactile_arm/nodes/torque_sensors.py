@@ -1,0 +1,123 @@
+"""torque_sensors: the optical joint torque sensors (paper 000, Sec. 2, Fig. 2) as a node.
+
+A thin adapter over ``tactile_arm.torque.optical_sensor.TorqueSensorArray`` (read in one numpy
+pass by ``tactile_arm.torque.vector_reader.VectorReader``, the same numbers): joint load ->
+photo-interrupter voltage (S-curve, 2.5 % FS non-linearity, noise) -> 12-bit ADC -> calibrated
+torque, with the calibration YAML written by ``tactile-arm calibrate torque-sensors``.
+
+- in: ``/joint_states`` (effort = the torque each joint's drive transmits, from ``arm_driver``);
+- out: ``/joint_torques`` (sensor_msgs/JointState: name and effort, N m), one per input, stamped
+  with the input's stamp; ``/diagnostics`` (saturation per joint, refused inputs).
+"""
+
+import sys
+from typing import Dict, Optional, Tuple
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from tactile_arm.ros import diagnostics as diag
+from tactile_arm.ros.node_main import run_node
+from tactile_arm.ros.parameters import declare
+from tactile_arm.ros.qos import STREAM
+from tactile_arm.torque.node_config import calibration_path, sensor_array, TORQUE_SENSORS_PARAMS
+from tactile_arm.torque.vector_reader import VectorReader
+
+WARN_THROTTLE_S = 2.0
+
+
+class TorqueSensors(Node):
+    """/joint_states effort -> /joint_torques through the sensor models."""
+
+    def __init__(self) -> None:
+        super().__init__('torque_sensors')
+        self.params = declare(self, TORQUE_SENSORS_PARAMS)
+        self.calibration_file = calibration_path(self.params)
+        self.sensors = sensor_array(self.params, self.calibration_file)   # ValueError: refused
+        self.reader = VectorReader(self.sensors)        # the same readings, one numpy pass
+        self.joints = tuple(self.sensors.names)
+        self.counts = diag.Counts()
+        self.saturated = np.zeros(len(self.joints), dtype=np.int64)
+        self.saturated_now = np.zeros(len(self.joints), dtype=bool)
+        self._index: Dict[Tuple[str, ...], Optional[np.ndarray]] = {}
+        self.torque_pub = self.create_publisher(JointState, '/joint_torques', STREAM)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.joint_state_sub = self.create_subscription(
+            JointState, '/joint_states', self.joint_states_callback, STREAM)
+        self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
+                                            self.diagnostics_callback)
+        self.get_logger().info(f'torque sensors on {", ".join(self.joints)} '
+                               f'(calibration {self.calibration_file})')
+
+    def index_of(self, names) -> Optional[np.ndarray]:
+        """Positions of our joints in a message's name list (None if one is missing)."""
+        key = tuple(names)
+        if key not in self._index:
+            where = {n: i for i, n in enumerate(key)}
+            self._index[key] = (np.array([where[j] for j in self.joints])
+                                if all(j in where for j in self.joints) else None)
+        return self._index[key]
+
+    def joint_states_callback(self, msg: JointState) -> None:
+        index = self.index_of(msg.name)
+        if index is None:
+            self.reject('joint_states_missing_joints',
+                        f'joint states without {", ".join(self.joints)} refused')
+            return
+        if len(msg.effort) != len(msg.name):
+            self.reject('joint_states_malformed', 'joint states with effort of the wrong '
+                        'length refused')
+            return
+        load = np.asarray(msg.effort, dtype=float)[index]
+        if not np.all(np.isfinite(load)):
+            self.reject('joint_states_non_finite', 'joint states with NaN or Inf effort refused')
+            return
+        reading = self.reader.read(load)
+        out = JointState()
+        out.header = msg.header
+        out.name = list(self.joints)
+        out.effort = reading.torque_nm.tolist()
+        self.torque_pub.publish(out)
+        self.counts['readings'] += 1
+        self.saturated += reading.saturated
+        self.saturated_now = reading.saturated
+
+    def reject(self, key: str, message: str) -> None:
+        self.counts[key] += 1
+        self.get_logger().warn(f'{message} (x{self.counts[key]})',
+                               throttle_duration_sec=WARN_THROTTLE_S)
+
+    def diagnostics_callback(self) -> None:
+        c = self.counts
+        refused = (c['joint_states_missing_joints'] + c['joint_states_malformed']
+                   + c['joint_states_non_finite'])
+        stamp = self.get_clock().now().to_msg()
+        values = {'readings': c['readings'], 'refused': refused,
+                  'missing_joints': c['joint_states_missing_joints'],
+                  'malformed': c['joint_states_malformed'],
+                  'non_finite': c['joint_states_non_finite']}
+        statuses = [diag.status('torque_sensors: inputs', diag.WARN if refused else diag.OK,
+                                f'{refused} refused inputs' if refused else 'ok', values)]
+        for j, name in enumerate(self.joints):
+            sensor = self.sensors.sensors[j]
+            now = bool(self.saturated_now[j])
+            level = diag.ERROR if now else (diag.WARN if self.saturated[j] else diag.OK)
+            message = ('saturated' if now else
+                       f'saturated in {self.saturated[j]} readings' if self.saturated[j]
+                       else 'ok')
+            statuses.append(diag.status(
+                f'torque_sensors: {name}', level, message,
+                {'saturated_now': now, 'saturated_readings': int(self.saturated[j]),
+                 'range_Nm': sensor.range_nm,
+                 'resolution_Nm': sensor.calibration.resolution_nm}))
+        self.diag_pub.publish(diag.array(stamp, statuses))
+
+
+def main(args=None) -> None:
+    sys.exit(run_node(TorqueSensors, 'torque_sensors', args, events_executor=True))
+
+
+if __name__ == '__main__':
+    main()

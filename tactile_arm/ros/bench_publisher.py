@@ -1,0 +1,176 @@
+"""Load generator of ``tactile-arm bench bag``: the recording load of the issue, as a process.
+
+``python -m tactile_arm.ros.bench_publisher --duration S --json FILE`` publishes 1 kHz
+sensor_msgs/JointState on /joint_states (position, velocity, effort) and /joint_torques (effort)
+and two 100 Hz 320x240 mono8 sensor_msgs/Image streams (/taclink/cam0/image_raw,
+/taclink/cam1/image_raw: bright markers on a dark barrel, moving a little, with sensor noise,
+so that compression sees a realistic image) with the STREAM QoS of the graph (``--depth``
+changes its queue depth). It waits until
+every topic has a subscriber, prints ``START``, publishes on a 1 ms schedule (late ticks are
+published at once, up to MAX_CATCH_UP_TICKS of them; beyond that they are dropped as the arm
+driver drops steps), prints ``END`` and writes the counts of what it published per topic.
+"""
+
+import argparse
+import json
+import sys
+import time
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+import rclpy
+from rclpy.duration import Duration
+from rclpy.qos import QoSProfile
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import Image, JointState
+
+from tactile_arm.ros.conversions import to_time
+from tactile_arm.ros.qos import STREAM
+
+JOINTS = ('shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint', 'wrist_1_joint',
+          'wrist_2_joint', 'wrist_3_joint')
+WIDTH, HEIGHT = 320, 240
+JOINT_PERIOD_TICKS = 1        # 1 kHz on a 1 ms tick
+IMAGE_PERIOD_TICKS = 10       # 100 Hz
+FRAMES = 25                   # distinct camera frames, cycled
+# Like the arm driver's MAX_CATCH_UP_STEPS: after a stall at most this many late ticks are
+# published at once (a longer burst overruns a publisher's keep-last queue of 100 and loses
+# messages before any subscriber sees them); the rest are dropped and counted.
+MAX_CATCH_UP_TICKS = 50
+
+
+def marker_frames(count: int, seed: int) -> List[bytes]:
+    """Mono8 frames: a grid of bright blurred dots on a dark background, drifting, noisy."""
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:HEIGHT, 0:WIDTH].astype(np.float32)
+    centres = np.stack(np.meshgrid(np.linspace(20, WIDTH - 20, 12),
+                                   np.linspace(20, HEIGHT - 20, 9)), -1).reshape(-1, 2)
+    frames = []
+    for k in range(count):
+        image = np.full((HEIGHT, WIDTH), 30.0, np.float32)
+        shift = 3.0 * np.sin(2 * np.pi * k / count)
+        for cx, cy in centres:
+            image += 180.0 * np.exp(-((xx - cx - shift) ** 2 + (yy - cy) ** 2) / 18.0)
+        image += rng.normal(0.0, 2.0, image.shape)
+        frames.append(np.clip(image, 0, 255).astype(np.uint8).tobytes())
+    return frames
+
+
+class BenchPublisher:
+    """The publishers and the messages; ``tick(k)`` publishes what is due at tick k."""
+
+    def __init__(self, node, depth: int = STREAM.depth) -> None:
+        self.node = node
+        qos = QoSProfile(history=STREAM.history, depth=depth, reliability=STREAM.reliability,
+                         durability=STREAM.durability)
+        self.joint_pub = node.create_publisher(JointState, '/joint_states', qos)
+        self.torque_pub = node.create_publisher(JointState, '/joint_torques', qos)
+        self.image_pubs = [node.create_publisher(Image, f'/taclink/cam{i}/image_raw', qos)
+                           for i in range(2)]
+        self.frames = [marker_frames(FRAMES, seed) for seed in range(2)]
+        self.counts: Dict[str, int] = {p.topic_name: 0 for p in self.publishers}
+        self.bytes: Dict[str, int] = dict.fromkeys(self.counts, 0)
+        self.sizes: Dict[str, int] = {}
+        self.joint = JointState(name=list(JOINTS))
+        self.torque = JointState(name=list(JOINTS))
+        self.images = [Image(height=HEIGHT, width=WIDTH, encoding='mono8', is_bigendian=0,
+                             step=WIDTH) for _ in range(2)]
+        for i, image in enumerate(self.images):
+            image.header.frame_id = f'taclink_cam{i}_optical'
+
+    @property
+    def publishers(self) -> Sequence:
+        return [self.joint_pub, self.torque_pub] + self.image_pubs
+
+    def all_matched(self) -> bool:
+        return all(p.get_subscription_count() > 0 for p in self.publishers)
+
+    def _publish(self, publisher, message) -> None:
+        publisher.publish(message)
+        topic = publisher.topic_name
+        self.counts[topic] += 1
+        if topic not in self.sizes:   # CDR size, the same for every message of a topic
+            self.sizes[topic] = len(serialize_message(message))
+        self.bytes[topic] += self.sizes[topic]
+
+    def tick(self, k: int) -> None:
+        stamp = to_time(k * 1e-3)
+        t = k * 1e-3
+        q = [0.2 * np.sin(0.5 * t + j) for j in range(len(JOINTS))]
+        if k % JOINT_PERIOD_TICKS == 0:
+            self.joint.header.stamp = stamp
+            self.joint.position = q
+            self.joint.velocity = [0.1 * np.cos(0.5 * t + j) for j in range(len(JOINTS))]
+            self.joint.effort = [1.0 + 0.1 * v for v in q]
+            self._publish(self.joint_pub, self.joint)
+            self.torque.header.stamp = stamp
+            self.torque.effort = [2.0 * v for v in q]
+            self._publish(self.torque_pub, self.torque)
+        if k % IMAGE_PERIOD_TICKS == 0:
+            frame = (k // IMAGE_PERIOD_TICKS) % FRAMES
+            for i, (publisher, image) in enumerate(zip(self.image_pubs, self.images)):
+                image.header.stamp = stamp
+                image.data = self.frames[i][frame]
+                self._publish(publisher, image)
+
+
+def run(duration: float, wait: float, json_path: str, depth: int = STREAM.depth) -> int:
+    rclpy.init()
+    node = rclpy.create_node('bench_publisher', start_parameter_services=False)
+    bench = BenchPublisher(node, depth)
+    try:
+        end = time.monotonic() + wait
+        while not bench.all_matched():
+            if time.monotonic() > end:
+                print('NOMATCH: no subscriber on every topic', flush=True)
+                return 1
+            time.sleep(0.05)
+        time.sleep(0.5)   # the subscriber side of the match settles
+        ticks = int(round(duration * 1000))
+        print(f'START {ticks} ticks', flush=True)
+        start = time.monotonic()
+        max_lateness = 0.0
+        skipped = 0
+        k = 0
+        while k < ticks:
+            due = start + k * 1e-3
+            now = time.monotonic()
+            if due > now:
+                time.sleep(due - now)
+            else:
+                max_lateness = max(max_lateness, now - due)
+                behind = int((now - due) * 1000)
+                if behind > MAX_CATCH_UP_TICKS:   # a stall: drop ticks, as the driver does
+                    jump = min(behind - MAX_CATCH_UP_TICKS, ticks - k)
+                    skipped += jump
+                    k += jump
+                    continue
+            bench.tick(k)
+            k += 1
+        print(f'END {time.monotonic() - start:.3f} s', flush=True)
+        for publisher in bench.publishers:
+            publisher.wait_for_all_acked(Duration(seconds=10))
+        with open(json_path, 'w') as stream:
+            json.dump({'counts': bench.counts, 'bytes': bench.bytes,
+                       'max_lateness_ms': max_lateness * 1e3, 'skipped_ticks': skipped},
+                      stream, indent=2)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--duration', type=float, default=60.0, help='publishing time (s)')
+    parser.add_argument('--wait', type=float, default=60.0,
+                        help='at most this long to wait for subscribers (s)')
+    parser.add_argument('--json', required=True, help='where to write the counts')
+    parser.add_argument('--depth', type=int, default=STREAM.depth,
+                        help='publisher queue depth (default: the STREAM profile\'s)')
+    args = parser.parse_args(argv)
+    return run(args.duration, args.wait, args.json, args.depth)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,212 @@
+"""`tactile-arm bag record` and `bag play` as processes on a live graph, checked independently.
+
+The bags are read back with mcap's own reader and mcap_ros2's decoder (not tactile_arm.bag).
+"""
+
+import signal
+import time
+from pathlib import Path
+from typing import Dict, List, Sequence
+
+import numpy as np
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from conftest import tactile_arm_cmd
+from ros_probe import GraphProbe
+
+pytestmark = pytest.mark.process
+UP = 40.0   # s: start-up and discovery under load on a 2-core machine
+
+
+def wait_for_log(procs, proc, texts: Sequence[str], timeout: float = UP) -> str:
+    """Wait until the process's log holds every text; fail with the log if it dies first."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        log = procs.log(proc)
+        if all(text in log for text in texts):
+            return log
+        if proc.poll() is not None:
+            break
+        time.sleep(0.1)
+    pytest.fail(f'{texts} not in the log of {proc.args[:3]} (exit {proc.poll()}):\n'
+                + procs.log(proc))
+
+
+def start_recorder(procs, directory: Path, *arguments: str):
+    return procs.start(tactile_arm_cmd() + ['bag', 'record', '-o', str(directory), *arguments],
+                       name='recorder')
+
+
+def read_independently(directory: Path):
+    """metadata.yaml, and per topic the (log time, publish time, data, decoded) in file order."""
+    metadata = yaml.safe_load((directory / 'metadata.yaml').read_text())
+    info = metadata['rosbag2_bagfile_information']
+    messages: Dict[str, List] = {}
+    channels = {}
+    for entry in info['relative_file_paths']:
+        with open(directory / entry, 'rb') as stream:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            summary = reader.get_summary()
+            assert summary is not None, f'{entry} has no summary'
+            for channel in summary.channels.values():
+                schema = summary.schemas[channel.schema_id]
+                assert schema.encoding == 'ros2msg' and channel.message_encoding == 'cdr'
+                channels[channel.topic] = (schema.name, dict(channel.metadata))
+            for _, channel, message, decoded in reader.iter_decoded_messages(
+                    log_time_order=False):
+                messages.setdefault(channel.topic, []).append(
+                    (message.log_time, message.publish_time, message.data, decoded))
+    return info, channels, messages
+
+
+def check_metadata_agrees(info, channels, messages) -> None:
+    """Counts, types, QoS and type hashes of metadata.yaml match the MCAP files."""
+    total = 0
+    for entry in info['topics_with_message_count']:
+        topic = entry['topic_metadata']
+        name = topic['name']
+        assert entry['message_count'] == len(messages.get(name, [])), name
+        total += entry['message_count']
+        type_name, metadata = channels[name]
+        assert type_name == topic['type']
+        assert yaml.safe_load(metadata['offered_qos_profiles']) == topic['offered_qos_profiles']
+        assert metadata['topic_type_hash'] == topic['type_description_hash']
+        assert topic['type_description_hash'].startswith('RIHS01_')
+    assert info['message_count'] == total
+
+
+def stamps_s(items) -> np.ndarray:
+    return np.array([d.header.stamp.sec + d.header.stamp.nanosec * 1e-9 for *_, d in items])
+
+
+def test_record_the_driver_then_read_back_independently(procs, tmp_path):
+    procs.start(tactile_arm_cmd() + ['run', 'arm_driver'], name='arm_driver')
+    bag = tmp_path / 'driver_bag'
+    recorder = start_recorder(procs, bag, '/joint_states', '/clock', '/diagnostics')
+    wait_for_log(procs, recorder, ['recording /joint_states', 'recording /clock',
+                                   'recording /diagnostics'])
+    time.sleep(3.0)   # let it record (not an assertion)
+    assert procs.stop(recorder, signal.SIGINT, timeout=20) == 0, procs.log(recorder)
+    log = procs.log(recorder)
+    assert 'SIGINT: closing the bag' in log and 'recorded ' in log
+
+    info, channels, messages = read_independently(bag)
+    check_metadata_agrees(info, channels, messages)
+    assert set(messages) == {'/joint_states', '/clock', '/diagnostics'}
+    qos = {e['topic_metadata']['name']: e['topic_metadata']['offered_qos_profiles']
+           for e in info['topics_with_message_count']}
+    assert qos['/joint_states'][0]['reliability'] == 'reliable'
+
+    for topic, items in messages.items():      # receive order = log time order, per topic
+        log_times = [m[0] for m in items]
+        assert log_times == sorted(log_times), topic
+    joint_states = messages['/joint_states']
+    assert all(len(d.name) == 6 and len(d.position) == 6 for *_, d in joint_states)
+    stamps = stamps_s(joint_states)
+    steps = np.diff(stamps)
+    assert (steps > 0).all(), 'header stamps not strictly increasing'
+    assert steps.max() <= 0.050, f'a gap of {steps.max() * 1e3:.1f} ms in /joint_states'
+    sim_rate = (len(stamps) - 1) / (stamps[-1] - stamps[0])
+    assert sim_rate == pytest.approx(1000.0, rel=0.02), sim_rate   # 1 kHz in sim time
+    assert len(joint_states) > 1000
+    clock = np.array([d.clock.sec + d.clock.nanosec * 1e-9 for *_, d in messages['/clock']])
+    assert (np.diff(clock) > 0).all() and np.diff(clock).max() <= 0.050
+    assert all(d.status for *_, d in messages['/diagnostics'])
+
+
+def test_sigkill_loses_at_most_the_last_chunk_and_reindex_repairs(procs, tmp_path):
+    procs.start(tactile_arm_cmd() + ['run', 'arm_driver'], name='arm_driver')
+    bag = tmp_path / 'killed'
+    recorder = start_recorder(procs, bag, '/joint_states', '/clock', '--flush-period', '0.5')
+    wait_for_log(procs, recorder, ['recording /joint_states', 'recording /clock'])
+    time.sleep(3.0)   # let it record (not an assertion)
+    killed_ns = time.time_ns()
+    procs.stop(recorder, signal.SIGKILL)
+    assert not (bag / 'metadata.yaml').exists()
+
+    info = procs.run(tactile_arm_cmd() + ['bag', 'info', str(bag)])
+    assert info.returncode == 1
+    assert 'killed_0.mcap: truncated' in info.stderr and 'metadata.yaml is missing' in info.stderr
+    assert 'Topic: /joint_states' in info.stdout
+    reindex = procs.run(tactile_arm_cmd() + ['bag', 'reindex', str(bag)])
+    assert reindex.returncode == 0, reindex.stderr
+    assert 'rewrote killed_0.mcap' in reindex.stdout
+
+    info, channels, messages = read_independently(bag)
+    check_metadata_agrees(info, channels, messages)
+    joint_states = messages['/joint_states']
+    assert len(joint_states) > 1000
+    last_ns = max(m[0] for items in messages.values() for m in items)
+    assert killed_ns - last_ns < 1.5e9, f'{(killed_ns - last_ns) * 1e-9:.2f} s lost'
+    steps = np.diff(stamps_s(joint_states))
+    assert (steps > 0).all() and steps.max() <= 0.050
+    again = procs.run(tactile_arm_cmd() + ['bag', 'info', str(bag)])
+    assert again.returncode == 0 and again.stderr == ''
+
+
+def test_record_what_appears_later_then_play_it_back(procs, tmp_path):
+    bag = tmp_path / 'probe_bag'
+    count = 1000
+    recorder = start_recorder(procs, bag, '-a', '--exclude', '^/(rosout|parameter_events)$')
+    reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    with GraphProbe('bag_test_source') as probe:
+        wait_for_log(procs, recorder, ['recording every topic'])   # before the topics exist
+        js_pub = probe.node.create_publisher(JointState, '/test/joint_states', reliable)
+        clock_pub = probe.node.create_publisher(Clock, '/clock', reliable)
+        assert probe.spin_until(lambda: js_pub.get_subscription_count() > 0
+                                and clock_pub.get_subscription_count() > 0, UP), \
+            procs.log(recorder)
+        for i in range(count):
+            msg = JointState(name=['a', 'b'], position=[float(i), -float(i)])
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(i * 1_000_000, 10 ** 9)
+            js_pub.publish(msg)
+            clock_pub.publish(Clock(clock=msg.header.stamp))
+            time.sleep(0.001)
+        from rclpy.duration import Duration
+        assert js_pub.wait_for_all_acked(Duration(seconds=10))
+        assert clock_pub.wait_for_all_acked(Duration(seconds=10))
+    assert procs.stop(recorder, signal.SIGTERM, timeout=20) == 0, procs.log(recorder)
+    assert 'SIGTERM: closing the bag' in procs.log(recorder)
+    info, channels, messages = read_independently(bag)
+    check_metadata_agrees(info, channels, messages)
+    assert set(messages) == {'/test/joint_states', '/clock'}
+    recorded = messages['/test/joint_states']
+    assert len(recorded) == count and len(messages['/clock']) == count
+    assert [d.position[0] for *_, d in recorded] == [float(i) for i in range(count)]
+    span_s = (recorded[-1][0] - recorded[0][0]) * 1e-9
+
+    with GraphProbe('bag_test_sink') as probe:
+        replayed: List[bytes] = []
+        arrivals: List[float] = []
+
+        def on_replayed(data: bytes) -> None:
+            replayed.append(data)
+            arrivals.append(time.monotonic())
+
+        clocks: List[Clock] = []
+        probe.node.create_subscription(JointState, '/replayed/joint_states', on_replayed,
+                                       QoSProfile(depth=1000), raw=True)
+        probe.node.create_subscription(Clock, '/clock', clocks.append, QoSProfile(depth=1000))
+        player = procs.start(tactile_arm_cmd() + [
+            'bag', 'play', str(bag), '--rate', '2', '--clock', '50', '--wait-for-subscribers',
+            str(UP), '--remap', '/test/joint_states:=/replayed/joint_states'], name='player')
+        assert probe.spin_until(lambda: len(replayed) >= count or player.poll() is not None,
+                                UP + 20)
+        probe.spin_until(lambda: player.poll() is not None, 20)
+        probe.spin_for(0.2)
+    assert player.returncode == 0, procs.log(player)
+    assert 'played 1000 messages on 1 topics' in procs.log(player)
+    assert replayed == [m[2] for m in recorded], 'replayed bytes differ from the bag'
+    played_s = arrivals[-1] - arrivals[0]
+    assert 0.5 * span_s / 2 < played_s < 2.0 * span_s / 2 + 0.5, (played_s, span_s)
+    start_ns, end_ns = recorded[0][0], recorded[-1][0]
+    clock_ns = [c.clock.sec * 10 ** 9 + c.clock.nanosec for c in clocks]
+    assert clock_ns and all(start_ns <= t <= end_ns + 10 ** 9 for t in clock_ns), \
+        'the bag\'s own /clock was played, or /clock is not bag time'
+    assert clock_ns == sorted(clock_ns)

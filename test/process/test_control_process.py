@@ -1,0 +1,282 @@
+"""arm_driver + admittance_controller + teleop as separate processes, started as a user does.
+
+The controller's contact input is remapped to the driver's ground truth (the total force on the
+arm and its point), so these tests do not depend on the TacLink estimator.
+"""
+
+import math
+import os
+import pty
+import select
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped, WrenchStamped
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, Float64MultiArray, String
+
+from conftest import tactile_arm_cmd
+from ros_probe import GraphProbe
+from tactile_arm.ros.qos import LATCHED
+
+pytestmark = pytest.mark.process
+ROOT = Path(__file__).resolve().parents[2]
+UP = 40.0   # s: discovery and start-up under load on a 2-core machine
+PROFILE = ROOT / 'config' / 'teleop_profiles' / 'toward_fixture_0p2.yaml'
+GROUND_TRUTH = ['-r', '/contact/wrench:=/ground_truth/contact_wrench',
+                '-r', '/contact/point:=/ground_truth/contact_point']
+AWAY = [-0.2, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+
+def _cmd(node, *params, ros_args=()):
+    cmd = tactile_arm_cmd() + ['run', node, '--ros-args']
+    for p in params:
+        cmd += ['-p', p]
+    return cmd + list(ros_args)
+
+
+def _start(procs, node, *params, ros_args=()):
+    return procs.start(_cmd(node, *params, ros_args=ros_args), name=node)
+
+
+class Watch:
+    """Cheap running summaries of the streams (no lists of 500 Hz messages)."""
+
+    def __init__(self, probe: GraphProbe) -> None:
+        self.modes = []
+        self.q1 = self.qd1 = math.nan
+        self.t = 0.0
+        self.cmd = None
+        self.cmd_min_engaged = math.inf
+        self.gauge = 0.0
+        self.gauge_peak = 0.0
+        self.gauge_after_peak_min = math.inf
+        self.stop = None
+        self.diags = []
+        node = probe.node
+        node.create_subscription(String, '/admittance_controller/mode',
+                                 lambda m: self.modes.append(m.data), LATCHED)
+        node.create_subscription(Bool, '/arm_driver/protective_stop',
+                                 lambda m: setattr(self, 'stop', m.data), LATCHED)
+        node.create_subscription(JointState, '/joint_states', self.on_state, 100)
+        node.create_subscription(JointState, '/admittance_controller/commanded_velocity',
+                                 self.on_command, 100)
+        node.create_subscription(WrenchStamped, '/ground_truth/gauge_wrench', self.on_gauge, 100)
+        node.create_subscription(DiagnosticArray, '/diagnostics', self.diags.append, 100)
+
+    @property
+    def mode(self):
+        return self.modes[-1] if self.modes else None
+
+    def on_state(self, msg):
+        self.q1, self.qd1 = msg.position[0], msg.velocity[0]
+        self.t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+    def on_command(self, msg):
+        self.cmd = list(msg.velocity)
+        if self.mode in ('reactive', 'stopped'):
+            self.cmd_min_engaged = min(self.cmd_min_engaged, msg.velocity[0])
+
+    def on_gauge(self, msg):
+        f = msg.wrench.force
+        self.gauge = math.sqrt(f.x ** 2 + f.y ** 2 + f.z ** 2)
+        if self.gauge > self.gauge_peak:
+            self.gauge_peak = self.gauge
+            self.gauge_after_peak_min = self.gauge
+        self.gauge_after_peak_min = min(self.gauge_after_peak_min, self.gauge)
+
+    def status(self, name):
+        for msg in reversed(self.diags):
+            for st in msg.status:
+                if st.name == name:
+                    return st, {kv.key: kv.value for kv in st.values}
+        return None, {}
+
+
+def _collision_graph(procs, strategy, mode='realtime'):
+    driver = _start(procs, 'arm_driver', f'mode:={mode}', 'diagnostics_period_s:=0.5')
+    controller = _start(procs, 'admittance_controller', 'use_sim_time:=true',
+                        f'strategy:={strategy}', ros_args=GROUND_TRUTH)
+    return driver, controller
+
+
+def test_reactive_reverses_joint_1_on_contact_and_the_gauge_force_returns_to_zero(procs):
+    driver, controller = _collision_graph(procs, 'reactive')
+    with GraphProbe() as probe:
+        w = Watch(probe)
+        assert probe.spin_until(lambda: w.mode in ('pass_through', 'hold'), UP), \
+            procs.log(controller) + procs.log(driver)
+        teleop = _start(procs, 'teleop', 'use_sim_time:=true', f'profile_file:={PROFILE}')
+        assert probe.spin_until(lambda: w.mode == 'reactive', UP), \
+            procs.log(teleop) + procs.log(controller)
+        assert probe.spin_until(lambda: w.cmd_min_engaged < -0.01, 20.0), w.cmd
+        # the operator still pushes forward at 0.2 rad/s; the arm backs off and the force falls
+        assert probe.spin_until(lambda: w.gauge_peak > 0.4 and w.gauge_after_peak_min < 0.1,
+                                30.0), (w.gauge_peak, w.gauge_after_peak_min)
+        assert w.gauge_peak < 5.0 and w.stop is False
+        assert 'reactive' in w.modes and w.mode == 'reactive'   # latched until ~/clear
+    log = procs.log(controller)
+    assert 'pass_through -> reactive (engaged: f_c' in log
+    assert driver.poll() is None and controller.poll() is None and teleop.poll() is None
+
+
+def test_stop_strategy_halts_on_contact_in_lockstep(procs):
+    # the driver in lockstep advances 2 steps per command: the controller closes the loop
+    driver, controller = _collision_graph(procs, 'stop', mode='lockstep')
+    with GraphProbe() as probe:
+        w = Watch(probe)
+        assert probe.spin_until(lambda: w.mode in ('pass_through', 'hold'), UP), \
+            procs.log(controller) + procs.log(driver)
+        teleop = _start(procs, 'teleop', 'use_sim_time:=true', f'profile_file:={PROFILE}')
+        assert probe.spin_until(lambda: w.mode == 'stopped', UP), \
+            procs.log(teleop) + procs.log(controller)
+        assert probe.spin_until(lambda: abs(w.qd1) < 0.005, 20.0), w.qd1
+        q_stopped, t_stopped = w.q1, w.t
+        assert probe.spin_until(lambda: w.t > t_stopped + 0.5, 20.0)
+        assert w.q1 == pytest.approx(q_stopped, abs=1e-3)     # halted, at the fixture
+        assert w.cmd == [0.0] * 6 and w.cmd_min_engaged == 0.0
+        assert w.gauge > 0.1 and w.stop is False              # still touching: no retreat
+        st, values = w.status('arm_driver: loop')
+        assert st is not None and 'lockstep' in st.message
+        assert values['lockstep_timeouts'] == '0'              # every step was commanded
+    assert driver.poll() is None and controller.poll() is None
+
+
+def test_fail_safe_on_a_silent_estimate_and_nan_never_moves_the_arm(procs):
+    driver = _start(procs, 'arm_driver', 'link:=stiff')
+    controller = _start(procs, 'admittance_controller', 'use_sim_time:=true', 'link:=stiff',
+                        'diagnostics_period_s:=0.2')
+    with GraphProbe() as probe:
+        w = Watch(probe)
+        wrench_pub = probe.publisher(WrenchStamped, '/contact/wrench')
+        point_pub = probe.publisher(PointStamped, '/contact/point')
+        teleop_pub = probe.publisher(Float64MultiArray, '/teleop/joint_velocity')
+
+        def run(until, timeout, force=(0.0, 0.0, 0.0)):
+            """Operator away from the fixture at 0.2 rad/s; the estimate at ~100 Hz (or not)."""
+            end = time.monotonic() + timeout
+            while time.monotonic() < end:
+                teleop_pub.publish(Float64MultiArray(data=AWAY))
+                if force is not None:
+                    msg = WrenchStamped()
+                    msg.header.frame_id = 'world'
+                    msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = force
+                    wrench_pub.publish(msg)
+                    point = PointStamped()
+                    point.header.frame_id = 'world'
+                    point_pub.publish(point)
+                probe.spin_for(0.01)
+                if until():
+                    return True
+            return until()
+
+        assert probe.spin_until(lambda: w.mode is not None and w.t > 0.0, UP), \
+            procs.log(controller) + procs.log(driver)
+        assert run(lambda: w.mode == 'pass_through' and w.qd1 < -0.15, UP), \
+            (w.mode, w.qd1, procs.log(controller))
+        # the estimate goes silent while the arm moves: zero command, ERROR on /diagnostics
+        assert run(lambda: w.mode == 'fail_safe', 10.0, force=None), procs.log(controller)
+        assert run(lambda: w.cmd == [0.0] * 6 and abs(w.qd1) < 0.005, 10.0, force=None)
+
+        def error():
+            st, values = w.status('admittance_controller: contact estimate')
+            return st is not None and st.level == st.ERROR and values['fail_safe'] == 'True'
+        assert run(error, 10.0, force=None), w.status('admittance_controller: contact estimate')
+        assert 'fail-safe' in w.status('admittance_controller: contact estimate')[0].message
+        # NaN is no sign of life: still held, counted
+        nan = (math.nan, 0.0, 0.0)
+
+        def counted():
+            _, values = w.status('admittance_controller: contact estimate')
+            return int(values.get('non_finite', 0)) >= 20
+        assert run(counted, 10.0, force=nan), w.status('admittance_controller: contact estimate')
+        assert w.mode == 'fail_safe' and w.cmd == [0.0] * 6 and abs(w.qd1) < 0.005
+        # the estimate resumes: the operator's command passes again
+        assert run(lambda: w.mode == 'pass_through' and w.qd1 < -0.15, 10.0), w.mode
+    log = procs.log(controller)
+    assert 'fail-safe: contact estimate silent' in log and 'contact estimate back' in log
+    assert 'refused' in log and driver.poll() is None
+
+
+def test_bad_parameters_are_refused_at_start_and_at_run_time(procs):
+    starts = {
+        'short_inertia': (_cmd('admittance_controller', 'inertia:=[0.15, 0.0]'),
+                          'inertia needs 6 values'),
+        'unknown_strategy': (_cmd('admittance_controller', 'strategy:=reflex'), 'not one of'),
+        'undriven_damping': (_cmd('admittance_controller',
+                                  'damping:=[5.0, 1.0, 0.0, 0.0, 0.0, 0.0]'),
+                             'zero virtual inertia'),
+        'no_profile': (_cmd('teleop', 'profile_file:=nowhere.yaml'), 'no profile'),
+        'no_tty': (_cmd('teleop', 'mode:=interactive'), 'not a tty'),
+    }
+    running = {k: procs.start(cmd, name=k) for k, (cmd, _) in starts.items()}
+    controller = _start(procs, 'admittance_controller')
+    for key, proc in running.items():
+        assert proc.wait(UP + 20) == 2, f'{key}: {procs.log(proc)}'
+        assert starts[key][1] in procs.log(proc), f'{key}: {procs.log(proc)}'
+
+    def param(*args):
+        return procs.run(tactile_arm_cmd() + ['param', 'set', '/admittance_controller']
+                         + list(args), timeout=UP + 20)
+    ok = param('strategy', 'stop')
+    assert ok.returncode == 0, ok.stderr + procs.log(controller)
+    bad = param('damping', '[5.0, 1.0, 0.0, 0.0, 0.0, 0.0]')
+    assert bad.returncode == 1 and 'zero virtual inertia' in bad.stderr
+    bad = param('eps_c', '-1.0')
+    assert bad.returncode == 1 and 'eps_c out of range' in bad.stderr   # the descriptor's
+    ro = param('link', 'stiff')
+    assert ro.returncode == 1 and 'read-only' in ro.stderr
+    got = procs.run(tactile_arm_cmd() + ['param', 'get', '/admittance_controller', 'strategy'],
+                    timeout=UP + 20)
+    assert got.stdout.strip() == 'stop'
+    assert controller.poll() is None
+
+
+def test_interactive_teleop_jogs_stops_and_quits_from_a_terminal(procs):
+    master, slave = pty.openpty()
+    proc = subprocess.Popen(_cmd('teleop', 'mode:=interactive', 'status_rate_hz:=5.0'),
+                            stdin=slave, stdout=slave, stderr=slave, env=procs.env,
+                            start_new_session=True)
+    os.close(slave)
+    procs.procs.append(proc)   # stopped at teardown like the others
+    output = bytearray()
+
+    def drain():
+        try:
+            while True:
+                if not select.select([master], [], [], 0.0)[0]:
+                    return
+                output.extend(os.read(master, 4096))
+        except OSError:
+            return
+    try:
+        with GraphProbe() as probe:
+            commands = []
+            probe.node.create_subscription(Float64MultiArray, '/teleop/joint_velocity',
+                                           lambda m: commands.append(list(m.data)), 10)
+
+            def latest(value):
+                def check():
+                    drain()
+                    return commands and commands[-1] == value
+                return check
+            assert probe.spin_until(latest([0.0] * 6), UP), output.decode(errors='replace')
+            os.write(master, b'd')
+            assert probe.spin_until(latest([0.2, 0.0, 0.0, 0.0, 0.0, 0.0]), 10.0)
+            os.write(master, b' ')
+            assert probe.spin_until(latest([0.0] * 6), 10.0)
+            os.write(master, b'\x1b[D')           # left arrow: away from the fixture
+            assert probe.spin_until(latest([-0.2, 0.0, 0.0, 0.0, 0.0, 0.0]), 10.0)
+            os.write(master, b'q')
+            end = time.monotonic() + 20.0
+            while proc.poll() is None and time.monotonic() < end:
+                drain()
+                time.sleep(0.05)
+            assert proc.returncode == 0, output.decode(errors='replace')
+            drain()
+            assert 'no /contact/wrench yet' in output.decode(errors='replace')
+    finally:
+        os.close(master)

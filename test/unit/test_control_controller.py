@@ -1,0 +1,276 @@
+"""The admittance_controller's pure pieces: J_c from the MJCF, the fail-safe, the controller."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tactile_arm.control.admittance import AdmittanceConfig
+from tactile_arm.control.contact_model import ArmKinematics
+from tactile_arm.control.controller import (
+    CollisionController, ControllerConfig, FAIL_SAFE, HOLD, WAITING)
+from tactile_arm.control.fail_safe import ContactWatchdog, WatchdogConfig
+from tactile_arm.control.momentum_observer import MomentumObserver, MomentumObserverConfig
+from tactile_arm.sim.world import ArmWorld, WorldConfig
+
+TOWARD = [0.2, 0.0, 0.0, 0.0, 0.0, 0.0]   # joint 1 toward the gauge fixture
+AWAY = [-0.2, 0.0, 0.0, 0.0, 0.0, 0.0]
+ZERO6 = np.zeros(6)
+
+
+@pytest.fixture(scope='module')
+def stiff_kinematics():
+    return ArmKinematics.for_scenario('ur5e_taclink', 'stiff')
+
+
+@pytest.fixture(scope='module')
+def soft_kinematics():
+    return ArmKinematics.for_scenario('ur5e_taclink', 'soft')
+
+
+# --- J_c (Eq. 4) ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize('link', ['stiff', 'soft'])
+def test_contact_jacobian_is_the_derivative_of_the_mjcf_kinematics(link, stiff_kinematics,
+                                                                    soft_kinematics):
+    kin = stiff_kinematics if link == 'stiff' else soft_kinematics
+    rng = np.random.default_rng(5)
+    local = np.array([0.05, -0.02, 0.13])   # a point on the barrel, in the link's frame
+    h = 1e-6
+    for _ in range(3):
+        q = rng.uniform(-1.5, 1.5, 6)
+        kin.set_joint_positions(q)
+        x = kin.point_position(local)
+        jac = kin.contact_jacobian(q, x)
+        fd = np.zeros((3, 6))
+        for j in range(6):
+            dq = np.zeros(6)
+            dq[j] = h
+            kin.set_joint_positions(q + dq)
+            plus = kin.point_position(local)
+            kin.set_joint_positions(q - dq)
+            fd[:, j] = (plus - kin.point_position(local)) / (2 * h)
+        np.testing.assert_allclose(jac, fd, atol=1e-6)
+
+
+def test_tau_c_pushes_joint_1_back_with_the_moment_arm_l_f(soft_kinematics):
+    world = ArmWorld(WorldConfig(link='soft'))
+    for k in range(500):           # into the fixture at 0.2 rad/s
+        if k % 2 == 0:
+            world.command_velocity(TOWARD)
+        world.step()
+    force, point = world.contact_summary()
+    f = np.linalg.norm(force)
+    assert f > 0.4
+    tau_c = soft_kinematics.external_torque(world.joint_positions(), force, point)  # Eq. 4
+    jac = soft_kinematics.contact_jacobian(world.joint_positions(), point)
+    np.testing.assert_allclose(tau_c, jac.T @ force)
+    assert tau_c[0] < 0.0                                  # away from the fixture
+    assert -tau_c[0] / f == pytest.approx(0.5, abs=0.02)   # l_f = 0.5 m
+    np.testing.assert_array_equal(soft_kinematics.external_torque(ZERO6, np.zeros(3), point),
+                                  ZERO6)
+
+
+def test_the_model_refuses_unknown_bodies_and_links():
+    with pytest.raises(ValueError, match='not a body'):
+        ArmKinematics.for_scenario('ur5e_taclink', 'stiff', contact_body='elbow_pad')
+    with pytest.raises(ValueError, match='not moved by the arm joints'):
+        ArmKinematics.for_scenario('ur5e_taclink', 'stiff', contact_body='gauge')
+    with pytest.raises(ValueError, match='no link'):
+        ArmKinematics.for_scenario('ur5e_taclink', 'rubber')
+
+
+def _observe(world, kin, obs, command, steps):
+    worst = 0.0
+    for _ in range(steps):
+        world.command_velocity(command)
+        world.step()
+        q, qd = world.joint_positions(), world.joint_velocities()
+        mass, bias = kin.dynamics(q, qd)
+        out = obs.update(q, qd, world.joint_loads(), 0.001, mass_matrix=mass, bias=bias)
+        worst = max(worst, float(np.max(np.abs(out.residual))))
+    return out, worst
+
+
+def test_observer_on_the_model_dynamics_sees_j_c_transpose_f(stiff_kinematics):
+    # the tau-observer with M(q) and bias from the controller's model, on the driver's joint
+    # loads: quiet in free motion at the speed and acceleration limits of the experiments,
+    # J_c^T F in a steady contact (the stiff link, Sec. IV-C)
+    kin = stiff_kinematics
+    config = MomentumObserverConfig(gain=(50.0,) * 6, threshold=(2.0,) * 6)
+    world = ArmWorld(WorldConfig(link='stiff'))
+    obs = MomentumObserver(config)
+    for command in ([-0.4, 0, 0, 0, 0, 0], [0.0] * 6):   # accelerate, then stop (40 rad/s^2)
+        out, worst = _observe(world, kin, obs, command, 250)
+        assert worst < 1.5 and not out.detected
+    world = ArmWorld(WorldConfig(link='stiff'))
+    obs = MomentumObserver(config)
+    for _ in range(2000):                                 # slowly into the fixture
+        _observe(world, kin, obs, [0.1, 0, 0, 0, 0, 0], 1)
+        if np.linalg.norm(world.contact_summary()[0]) > 1.0:
+            break
+    out, _ = _observe(world, kin, obs, [0.0] * 6, 400)   # the servo holds the preload
+    force, point = world.contact_summary()
+    assert np.linalg.norm(force) > 1.0 and not world.protective_stop.latched
+    tau_c = kin.external_torque(world.joint_positions(), force, point)
+    np.testing.assert_allclose(out.residual, tau_c, atol=0.02)
+    assert out.detected == bool(np.max(np.abs(tau_c)) >= 2.0)
+
+
+# --- the fail-safe -------------------------------------------------------------------------
+
+def test_watchdog_trips_after_three_silent_periods_only_while_moving():
+    wd = ContactWatchdog(WatchdogConfig(expected_rate_hz=100.0, timeout_periods=3.0,
+                                        moving_velocity=0.01))
+    moving, rest = [0.2, 0.0], [0.0, 0.0]
+    first = wd.check(0.0, rest, rest)
+    assert first.hold and not first.tripped and 'no contact estimate yet' in first.message
+    wd.heard(1.0)
+    assert not wd.check(1.030, moving, moving).hold          # 3 periods: still fine
+    at_rest = wd.check(1.031, rest, rest)
+    assert at_rest.hold and not at_rest.tripped               # silent, but nothing moves
+    asked = wd.check(1.032, rest, moving)                     # the operator asks to move
+    assert asked.hold and asked.tripped and 'fail-safe' in asked.message
+    assert wd.check(1.5, rest, rest).tripped                  # stays tripped, arm stopped
+    assert wd.trips == 1
+    assert wd.heard(1.6) is True                              # resumes
+    assert not wd.check(1.61, moving, moving).hold
+    assert wd.check(1.7, moving, rest).tripped                # measured motion counts too
+    assert wd.trips == 2
+
+
+def test_watchdog_needs_silence_on_the_wall_clock_too():
+    wd = ContactWatchdog(WatchdogConfig())
+    wd.heard(1.0, wall=50.0)
+    # a burst of joint states 40 ms of sim time ahead, handled 2 ms of wall time later
+    assert not wd.check(1.040, [0.2], [0.2], wall=50.002).hold
+    assert wd.check(1.040, [0.2], [0.2], wall=50.040).tripped
+    assert not wd.check(1.020, [0.2], [0.2], wall=50.5).hold   # the sim time is fresh
+
+
+def test_watchdog_refuses_bad_config():
+    with pytest.raises(ValueError, match='expected_rate_hz'):
+        WatchdogConfig(expected_rate_hz=0.0)
+    with pytest.raises(ValueError, match='timeout_periods'):
+        WatchdogConfig(timeout_periods=0.5)
+    assert WatchdogConfig(expected_rate_hz=100.0, timeout_periods=3.0).timeout_s == \
+        pytest.approx(0.03)
+
+
+# --- the controller ------------------------------------------------------------------------
+
+def _controller(kin, **kwargs) -> CollisionController:
+    return CollisionController(ControllerConfig(AdmittanceConfig.paper(), **kwargs), kin)
+
+
+def _feed(ctl, t, qd1=0.0, force=(0.0, 0.0, 0.0), operator=TOWARD):
+    ctl.joint_state(t, ZERO6, [qd1, 0, 0, 0, 0, 0], ZERO6)
+    if force is not None:
+        ctl.contact_estimate(force)
+        ctl.contact_point([-0.45, -0.22, 0.32])
+    if operator is not None:
+        ctl.operator_command(operator)
+    return ctl.command()
+
+
+def test_pass_through_then_fail_safe_then_resume(stiff_kinematics):
+    ctl = _controller(stiff_kinematics)
+    assert ctl.command().mode == WAITING
+    step = _feed(ctl, 0.0)
+    assert step.mode == 'pass_through' and step.joint_velocity[0] == pytest.approx(0.2)
+    for k in range(1, 20):      # the estimate stops; the arm moves at 0.2 rad/s
+        step = _feed(ctl, 0.002 * k, qd1=0.2, force=None)
+    assert step.mode == FAIL_SAFE and step.fail_safe.tripped
+    np.testing.assert_array_equal(step.joint_velocity, ZERO6)
+    for k in range(20, 30):     # NaN is no sign of life: still held
+        ctl.joint_state(0.002 * k, ZERO6, ZERO6, ZERO6)
+        assert ctl.contact_estimate([math.nan, 0.0, 0.0]) == 'non_finite'
+        ctl.operator_command(TOWARD)
+        assert ctl.command().mode == FAIL_SAFE
+    step = _feed(ctl, 0.062)    # back
+    assert step.mode == 'pass_through' and step.joint_velocity[0] == pytest.approx(0.2)
+
+
+def test_silent_estimate_at_rest_holds_without_tripping(stiff_kinematics):
+    ctl = _controller(stiff_kinematics)
+    step = _feed(ctl, 0.0, force=None, operator=[0.0] * 6)
+    assert step.mode == HOLD and not step.fail_safe.tripped
+
+
+def test_operator_silence_and_bad_inputs_never_move_the_arm(stiff_kinematics):
+    ctl = _controller(stiff_kinematics, operator_timeout_s=0.1)
+    assert _feed(ctl, 0.0).joint_velocity[0] == pytest.approx(0.2)
+    step = _feed(ctl, 0.05, operator=None)
+    assert step.joint_velocity[0] == pytest.approx(0.2)              # still fresh
+    assert not np.any(_feed(ctl, 0.11, operator=None).joint_velocity)  # operator silent
+    assert _feed(ctl, 0.12).joint_velocity[0] == pytest.approx(0.2)
+    assert ctl.operator_command([math.inf, 0, 0, 0, 0, 0]) == 'non_finite'
+    assert not np.any(ctl.command().joint_velocity)                   # refused -> zero
+    assert ctl.operator_command([0.2, 0.0]) == 'wrong_length'
+    assert ctl.joint_state(0.13, [math.nan] * 6, ZERO6) == 'non_finite'
+    step = ctl.command()
+    assert step.mode == 'refused' and not np.any(step.joint_velocity)
+    assert ctl.contact_point([0.0, math.nan, 0.0]) == 'non_finite'
+
+
+def test_reactive_on_contact_and_restart_when_time_goes_back(stiff_kinematics):
+    ctl = _controller(stiff_kinematics)
+    _feed(ctl, 0.0)
+    kin = stiff_kinematics
+    kin.set_joint_positions(ZERO6)
+    point = kin.point_position([0.05, 0.0, 0.13])
+    ctl.joint_state(0.002, ZERO6, [0.2, 0, 0, 0, 0, 0], ZERO6)
+    ctl.contact_point(point)
+    ctl.contact_estimate(-0.8 * kin.contact_jacobian(ZERO6, point)[:, 0]
+                         / np.linalg.norm(kin.contact_jacobian(ZERO6, point)[:, 0]))
+    ctl.operator_command(TOWARD)
+    step = ctl.command()
+    assert step.mode == 'reactive' and step.engaged
+    assert step.external_torque[0] < 0.0 and step.contact_force == pytest.approx(0.8)
+    assert step.joint_velocity[0] < 0.2        # Eq. 3 decelerates joint 1 from qd_c(t0)
+    assert ctl.joint_state(0.0, ZERO6, ZERO6, ZERO6) == 'time_reset'
+    assert not ctl.strategy.engaged
+
+
+def test_closed_loop_reactive_and_stop_on_the_soft_link(soft_kinematics):
+    # the controller on the driver's world in-process, fed the ground truth like the process
+    # test: reactive reverses joint 1 and the gauge force falls; stop halts
+    results = {}
+    for strategy in ('reactive', 'stop'):
+        world = ArmWorld(WorldConfig(link='soft'))
+        ctl = _controller(soft_kinematics, strategy=strategy)
+        modes, cmd, gauge = [], [], []
+        for k in range(700):
+            ctl.joint_state(world.time, world.joint_positions(), world.joint_velocities(),
+                            world.joint_loads())
+            if k % 2 == 0:
+                force, point = world.contact_summary()
+                ctl.contact_estimate(force)
+                ctl.contact_point(point)
+                ctl.operator_command(TOWARD)
+                step = ctl.command()
+                world.command_velocity(step.joint_velocity)
+                modes.append(step.mode)
+                cmd.append(step.joint_velocity[0])
+            world.step()
+            gauge.append(np.linalg.norm(world.gauge_force()))
+        results[strategy] = (modes, np.array(cmd), np.array(gauge), world)
+    modes, cmd, gauge, _ = results['reactive']
+    assert 'reactive' in modes and min(cmd) < -0.02
+    assert max(gauge) > 0.4 and gauge[-1] < 0.5 * max(gauge)
+    modes, cmd, gauge, world = results['stop']
+    assert modes[-1] == 'stopped' and cmd[-1] == 0.0
+    assert abs(world.joint_velocities()[0]) < 0.01
+
+
+def test_controller_config_refuses_with_a_reason(stiff_kinematics):
+    adm = AdmittanceConfig.paper()
+    with pytest.raises(ValueError, match='strategy'):
+        ControllerConfig(adm, strategy='reflex')
+    with pytest.raises(ValueError, match='contact_source'):
+        ControllerConfig(adm, contact_source='psychic')
+    with pytest.raises(ValueError, match='observer_gain'):
+        ControllerConfig(adm, observer_gain=-1.0)
+    with pytest.raises(ValueError, match='joints'):
+        CollisionController(ControllerConfig(AdmittanceConfig.paper(n_joints=4)),
+                            stiff_kinematics)
