@@ -30,15 +30,22 @@ def add_to(experiment_subparsers) -> None:
 
 def run_collision_experiment(args) -> int:
     from tactile_arm.experiments.collision import TrialConfig
-    from tactile_arm.experiments.sweeps import report_markdown, run_sweep, SWEEPS, \
-        write_outputs
+    from dataclasses import replace
+    from tactile_arm.experiments.sweeps import calibrate_stiff_observer, report_markdown, \
+        run_sweep, SWEEPS, write_outputs
     if args.trials < 1 or args.duration <= 0 or args.workers < 1:
         print('experiment: --trials, --duration and --workers must be positive', file=sys.stderr)
         return 2
     conditions = SWEEPS[args.experiment_name]()
     base = TrialConfig(duration=args.duration)
+    observer = None
+    if any(c.link == 'stiff' for c in conditions):
+        observer = calibrate_stiff_observer(base)
+        base = replace(base, observer_threshold_Nm=observer['observer_threshold_Nm'])
     sweep = run_sweep(conditions, args.trials, base, workers=args.workers,
                       progress=not args.no_progress)
+    if observer is not None:
+        sweep['observer'] = observer
     print(report_markdown(args.experiment_name, sweep, base))
     write_outputs(args.experiment_name, sweep, conditions, base, args.json or None,
                   args.out or None)

@@ -143,8 +143,11 @@ def run_trial(cfg: TrialConfig) -> TrialResult:
     world = ArmWorld(replace(cfg.world, link=cfg.link, skin_active_region=region))
     n = world.n
     if cfg.approach_rad is not None:   # start close to the fixture (shorter pre-collision)
+        # the seed also shifts the start by up to one camera period of travel, so that trials
+        # meet the fixture at different phases of the camera frames (as real trials do)
+        jitter = np.random.default_rng(cfg.seed).uniform(0.0, cfg.speed / cfg.camera_rate_hz)
         q = world.joint_positions()
-        q[0] = FIXTURE_OFFSET_RAD - cfg.approach_rad
+        q[0] = FIXTURE_OFFSET_RAD - cfg.approach_rad - jitter
         world.set_joint_positions(q)
     adm = AdmittanceConfig.paper(n_joints=n, damping=cfg.damping, inertia=cfg.inertia,
                                  eps_c=cfg.eps_c)

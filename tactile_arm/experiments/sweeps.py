@@ -18,7 +18,8 @@ from typing import Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from tactile_arm.experiments.collision import run_trial, TrialConfig, TrialResult
+from tactile_arm.experiments.collision import (
+    match_observer_threshold, run_trial, TrialConfig, TrialResult)
 from tactile_arm.metrics.collision import aggregate
 
 # Paper 001, Table I (soft reactive, c = 5): speed -> (reactive ms, recovery ms, peak N), mean/std
@@ -103,6 +104,19 @@ def run_sweep(conditions: Sequence[Condition], trials: int, base: TrialConfig,
                        'workers': workers, 'trials': len(jobs)}}
 
 
+def calibrate_stiff_observer(base: TrialConfig, trials: int = 3,
+                             speed: float = 0.2) -> Dict[str, float]:
+    """Sec. IV-C: set the stiff link's tau-observer threshold so that its reactive time at
+    ``speed`` matches the soft link's (the mean over ``trials`` soft reactive trials)."""
+    soft = [run_trial(replace(base, link='soft', strategy='reactive', speed=speed, seed=s))
+            for s in range(trials)]
+    times = [r.metrics.reactive_time * 1e3 for r in soft if r.metrics.reacted]
+    target = float(np.mean(times)) if times else 60.0
+    threshold, got = match_observer_threshold(target, base, speed=speed)
+    return {'soft_reactive_time_ms': target, 'observer_threshold_Nm': threshold,
+            'stiff_reactive_time_ms': got, 'speed_rad_s': speed}
+
+
 def _progress(done: int, total: int, start: float) -> None:
     width = 30
     filled = int(width * done / total)
@@ -171,6 +185,12 @@ def report_markdown(name: str, sweep: Dict[str, object], base: TrialConfig) -> s
                          f'{r["damping"]} | {_fmt(r["reactive_time_ms"])} | '
                          f'{_fmt(r["recovery_time_ms"])} | {_fmt(r["peak_force_N"], 2)} | '
                          f'{r["protective_stop_trials"]}/{r["trials"]} |')
+    if 'observer' in sweep:
+        o = sweep['observer']
+        lines += ['', f'Stiff link: tau-observer threshold {o["observer_threshold_Nm"]:.2f} N m '
+                  f'on joint 1, set so that its reactive time at {o["speed_rad_s"]} rad/s '
+                  f'({o["stiff_reactive_time_ms"]:.0f} ms) matches the soft link\'s '
+                  f'({o["soft_reactive_time_ms"]:.0f} ms), as Sec. IV-C did with c.']
     if name == 'compare':
         soft = _find(rows, 'soft', 'reactive', 0.2)
         stiff = _find(rows, 'stiff', 'reactive', 0.2)
@@ -239,6 +259,7 @@ def plot_bars(rows: Sequence[Dict[str, object]], path: Path) -> None:
 def write_outputs(name: str, sweep: Dict[str, object], conditions: Sequence[Condition],
                   base: TrialConfig, json_path: Optional[str], out_dir: Optional[str]) -> None:
     doc = {'experiment': name, 'rows': sweep['rows'], 'timing': sweep['timing'],
+           'observer': sweep.get('observer'),
            'trial_config': {k: v for k, v in asdict(base).items() if k != 'world'},
            'world_config': asdict(base.world)}
     if json_path:
