@@ -22,6 +22,7 @@ from tactile_arm.control.common import ContactInput, ENGAGED_MODES
 from tactile_arm.control.momentum_observer import MomentumObserver, MomentumObserverConfig
 from tactile_arm.control.strategies import make_strategy
 from tactile_arm.metrics.collision import collision_metrics, CollisionMetrics
+from tactile_arm.resources import config_path
 from tactile_arm.sim.mjcf_gen import FIXTURE_OFFSET_RAD
 from tactile_arm.sim.world import ArmWorld, WorldConfig
 
@@ -39,7 +40,8 @@ class TrialConfig:
     speed: float = 0.2                 # rad/s, joint 1 toward the fixture (theta_0 dot)
     damping: float = 5.0               # c of C = diag(c, 0, ...)
     inertia: float = 0.15              # M = diag(0.15, 0, ...)
-    eps_c: float = 0.4                 # N, contact threshold of Eq. 6
+    eps_c: Optional[float] = None      # N, Eq. 6; None: the TacLink's recognised force
+                                       # (alpha_f x the on threshold, taclink_estimator.yaml)
     seed: int = 0                      # camera noise
     duration: float = 2.5              # s of sim time
     control_rate_hz: float = 500.0
@@ -63,6 +65,9 @@ class TrialResult:
     engaged: np.ndarray               # bool: the strategy reacting / stopped
     protective_stop: bool
     metrics: CollisionMetrics
+    # the same metrics with "back to zero" read as "below the force at the TacLink's release
+    # depth" (alpha_f x contact_off_threshold): the smallest contact the sensing can still see
+    metrics_release: Optional[CollisionMetrics] = None
     timings: Dict[str, float] = field(default_factory=dict)
 
 
@@ -70,11 +75,15 @@ class _TacLinkSensing:
     """Renderer + estimator at the camera rate, the estimate delivered after a latency."""
 
     def __init__(self, world: ArmWorld, cfg: TrialConfig) -> None:
-        from tactile_arm.taclink.estimator import TacLinkEstimator
         from tactile_arm.taclink.renderer import RenderConfig, TacLinkRenderer
         self.world = world
-        self.renderer = TacLinkRenderer(config=RenderConfig(seed=cfg.seed))
-        self.estimator = TacLinkEstimator()
+        settings = taclink_settings()
+        from tactile_arm.taclink.estimator_config import build_estimator, load_cameras
+        cameras = load_cameras(settings, config_path('taclink_estimator.yaml').parent)
+        self.renderer = TacLinkRenderer(cameras=cameras, config=RenderConfig(seed=cfg.seed))
+        # the force_estimator node's settings: alpha_f, on/off thresholds, depth model
+        self.estimator = build_estimator(settings, config_path('taclink_estimator.yaml').parent,
+                                         cameras=cameras)
         self.link_id = world.model.body('taclink').id
         self.pending: List[Tuple[float, Optional[Tuple[np.ndarray, np.ndarray, float]]]] = []
         self.latest: Optional[Tuple[np.ndarray, np.ndarray, float]] = None
@@ -128,6 +137,11 @@ class _ObserverSensing:
         return out.as_contact_input(float(abs(out.residual[0]) / 0.5))
 
 
+def taclink_settings():
+    from tactile_arm.taclink.estimator_config import load_settings
+    return load_settings(config_path('taclink_estimator.yaml'))
+
+
 def _contact_jacobian(world: ArmWorld, point: np.ndarray) -> np.ndarray:
     m, d = world.model, world.data
     jacp = np.zeros((3, m.nv))
@@ -149,8 +163,10 @@ def run_trial(cfg: TrialConfig) -> TrialResult:
         q = world.joint_positions()
         q[0] = FIXTURE_OFFSET_RAD - cfg.approach_rad - jitter
         world.set_joint_positions(q)
+    eps_c = cfg.eps_c if cfg.eps_c is not None else \
+        taclink_settings().contact_force_threshold_N
     adm = AdmittanceConfig.paper(n_joints=n, damping=cfg.damping, inertia=cfg.inertia,
-                                 eps_c=cfg.eps_c)
+                                 eps_c=eps_c)
     strategy = make_strategy(cfg.strategy, adm)
     dt = world.model.opt.timestep
     control_every = max(1, round(1.0 / (cfg.control_rate_hz * dt)))
@@ -188,11 +204,17 @@ def run_trial(cfg: TrialConfig) -> TrialResult:
         world.step()
     arr = np.array(rows, dtype=float)
     metrics = collision_metrics(arr[:, 0], arr[:, 1], engaged=arr[:, 5].astype(bool))
+    settings = taclink_settings()
+    release_force = max(0.05, settings.alpha_f_N_per_m * settings.contact_off_threshold_m)
+    metrics_release = collision_metrics(arr[:, 0], arr[:, 1], engaged=arr[:, 5].astype(bool),
+                                        recovery_threshold=release_force)
     wall = _time.perf_counter() - wall0
     return TrialResult(cfg, arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3], arr[:, 4],
                        arr[:, 5].astype(bool), world.protective_stop.count > 0, metrics,
+                       metrics_release,
                        {'wall_s': wall, 'sensing_s': t_sense,
-                        'real_time_factor': cfg.duration / wall})
+                        'real_time_factor': cfg.duration / wall, 'release_force_N':
+                        release_force})
 
 
 def trial_summary(result: TrialResult) -> Dict[str, float]:

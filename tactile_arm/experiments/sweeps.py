@@ -145,6 +145,8 @@ def condition_row(cond: Condition, results: Sequence[TrialResult]) -> Dict[str, 
         'protective_stop_trials': int(sum(stopped)),
         'reactive_time_ms': stat([m.reactive_time for m in ms], 1e3),
         'recovery_time_ms': stat([m.recovery_time for m in ms], 1e3),
+        'recovery_to_release_ms': stat([r.metrics_release.recovery_time for r in results
+                                        if r.metrics_release is not None], 1e3),
         'peak_force_N': stat(peaks),
         'recovered_trials': int(sum(m.recovered for m in ms)),
     }
@@ -166,15 +168,18 @@ def report_markdown(name: str, sweep: Dict[str, object], base: TrialConfig) -> s
              f'{timing["wall_s"]:.1f} s wall ({timing["real_time_factor"]:.2f}x real time, '
              f'{timing["workers"]} workers). Trial set-up: {base.duration} s per trial, control '
              f'{base.control_rate_hz:g} Hz, camera {base.camera_rate_hz:g} Hz, sensing latency '
-             f'{base.sensing_latency_s * 1e3:g} ms, eps_c {base.eps_c} N, M = {base.inertia}.', '']
+             f'{base.sensing_latency_s * 1e3:g} ms, eps_c {_eps_c(base):.3g} N, '
+             f'M = {base.inertia}.', '']
     if name in ('table1', 'speed-sweep'):
-        lines += ['| speed (rad/s) | reactive time (ms) sim | paper | recovery time (ms) sim | '
-                  'paper | peak force (N) sim | paper |', '|---|---|---|---|---|---|---|']
+        lines += ['| speed (rad/s) | reactive time (ms) sim | paper | recovery time (ms) sim '
+                  '(to 0.05 N / to the release force) | paper | peak force (N) sim | paper |',
+                  '|---|---|---|---|---|---|---|']
         for r in rows:
             p = PAPER_TABLE1.get(r['speed_rad_s'])
             pr = [f'{a:.1f} ± {b:.1f}' for a, b in p] if p else ['—'] * 3
             lines.append(f'| {r["speed_rad_s"]} | {_fmt(r["reactive_time_ms"])} | {pr[0]} | '
-                         f'{_fmt(r["recovery_time_ms"])} | {pr[1]} | '
+                         f'{_fmt(r["recovery_time_ms"])} / '
+                         f'{_fmt(r["recovery_to_release_ms"])} | {pr[1]} | '
                          f'{_fmt(r["peak_force_N"], 2)} | {pr[2]} |')
     else:
         lines += ['| link | strategy | speed (rad/s) | damping | reactive time (ms) | '
@@ -200,6 +205,13 @@ def report_markdown(name: str, sweep: Dict[str, object], base: TrialConfig) -> s
                       f'(paper: about {PAPER_SOFT_STIFF_RATIO:.0f}x, {PAPER_STIFF_PEAK_02:.0f} N '
                       f'vs {PAPER_SOFT_PEAK_02} N).']
     return '\n'.join(lines) + '\n'
+
+
+def _eps_c(base: TrialConfig) -> float:
+    if base.eps_c is not None:
+        return base.eps_c
+    from tactile_arm.experiments.collision import taclink_settings
+    return taclink_settings().contact_force_threshold_N
 
 
 def _find(rows, link, strategy, speed):
