@@ -2,8 +2,10 @@
 # full ROS 2 install `ros2 launch tactile_arm ur5e_taclink.launch.yaml`.
 # arm_driver -> /joint_states -> admittance_controller -> /joint_velocity_controller/commands
 # teleop (teleop:=true, scripted) -> /teleop/joint_velocity -> admittance_controller
-# the contact estimate /contact/wrench + /contact/point -> admittance_controller; without the
-# estimator: contact_wrench:=/ground_truth/contact_wrench contact_point:=/ground_truth/contact_point
+# /sim/taclink/nodes -> taclink_camera -> /taclink/cam{0,1}/image_raw -> force_estimator
+# (sources taclink) -> /contact/wrench + /contact/point -> admittance_controller; the stiff link:
+# link:=stiff contact_source:=observer sensing:=false; with the ground truth instead of the
+# estimate: contact_wrench:=/ground_truth/contact_wrench contact_point:=/ground_truth/contact_point
 launch:
 - arg: {name: link, default: soft}
 - arg: {name: mode, default: realtime}
@@ -13,6 +15,7 @@ launch:
 - arg: {name: contact_point, default: /contact/point}
 - arg: {name: teleop, default: 'false'}
 - arg: {name: profile, default: toward_fixture_0p2.yaml}
+- arg: {name: sensing, default: 'true'}    # taclink_camera + force_estimator (soft link)
 - node:
     pkg: tactile_arm
     exec: arm_driver
@@ -22,6 +25,25 @@ launch:
     - {name: scenario, value: ur5e_taclink}
     - {name: link, value: $(var link)}
     - {name: mode, value: $(var mode)}
+- node:
+    pkg: tactile_arm
+    exec: taclink_camera
+    name: taclink_camera
+    if: $(var sensing)
+    param:
+    - {from: $(find-pkg-share tactile_arm)/config/taclink_camera.yaml}
+    - {name: use_sim_time, value: true}
+- node:
+    pkg: tactile_arm
+    exec: force_estimator
+    name: force_estimator
+    if: $(var sensing)
+    param:
+    - {from: $(find-pkg-share tactile_arm)/config/force_estimator.yaml}
+    - {name: use_sim_time, value: true}
+    - {name: sources, value: taclink}
+    - {name: model, value: ur5e_taclink}
+    - {name: joints, value: 'shoulder_pan_joint,shoulder_lift_joint,elbow_joint,wrist_1_joint,wrist_2_joint,wrist_3_joint'}
 - node:
     pkg: tactile_arm
     exec: admittance_controller

@@ -18,7 +18,7 @@ from tactile_arm.skin.node_config import DEFAULT_PATCHES, split_names
 from tactile_arm.skin.segmentation import WatershedConfig
 from tactile_arm.skin.taxel import SPREAD_MODELS, TaxelArrayConfig
 
-KNOWN_SOURCES = ('taxel',)
+KNOWN_SOURCES = ('taxel', 'taclink')
 
 FORCE_ESTIMATOR_PARAMS = (
     # --- common ----------------------------------------------------------------------------
@@ -73,6 +73,12 @@ FORCE_ESTIMATOR_PARAMS = (
               min_value=1.0, max_value=100000.0),
     ParamSpec('taxel_intensity_bits', 12, 'Skin model: intensity bits (saturation level)',
               min_value=1, max_value=16),
+    # --- TacLink path (paper 001) ---------------------------------------------------------
+    ParamSpec('taclink_settings_file', 'taclink_estimator.yaml',
+              'TacLink estimator settings (alpha_f, on/off thresholds, cameras, depth model); '
+              'a relative name is looked up in the package config/', read_only=True),
+    ParamSpec('taclink_link_body', 'taclink', 'MJCF body of the TacLink frame',
+              read_only=True),
 )
 
 

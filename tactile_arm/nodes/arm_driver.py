@@ -49,6 +49,9 @@ def _while_running(callback):
             return None
         try:
             return callback(self, *args, **kwargs)
+        except KeyboardInterrupt:       # Ctrl-C inside a callback: shut down, no traceback
+            self.context.try_shutdown()
+            return None
         except RCLError:
             if self.context.ok():
                 raise

@@ -34,6 +34,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import Image, JointState, PointCloud2
+from std_msgs.msg import Float64
 
 from tactile_arm.estimation.acceleration import AccelerationEstimator
 from tactile_arm.estimation.arm_model import ArmModel
@@ -293,7 +294,117 @@ class TaxelPath:
              'cost_ms_mean': float(costs.mean()), 'cost_ms_max': float(costs.max())})]
 
 
-SOURCES = {TaxelPath.name: TaxelPath}
+class TacLinkPath:
+    """The TacLink source (paper 001): both camera images -> markers -> nodal displacements ->
+    contact depth d_c (Eq. 2) -> f_c = alpha_f d_c (Eq. 5) along the skin normal, per contact.
+
+    ``/contact/wrench`` and ``/contact/point`` carry the strongest contact; every contact is
+    published separately on ``/contact/taclink/contacts`` (PointCloud2, world: x, y, z, fx, fy,
+    fz, depth) and d_c on ``/contact/taclink/depth``. A camera fault (wrong size or encoding,
+    all dark, frozen, too few markers) is reported on ``/diagnostics`` (ERROR) and publishes
+    nothing: never "no contact" with confidence.
+    """
+
+    name = 'taclink'
+
+    def __init__(self, node: 'ForceEstimator') -> None:
+        from tactile_arm.resources import config_path
+        from tactile_arm.taclink.estimator_config import (
+            build_estimator, FramePairer, load_settings, resolve)
+        self.node = node
+        name = node.params['taclink_settings_file']
+        path = resolve(name, config_path('taclink_estimator.yaml').parent)
+        self.settings = load_settings(path)                      # ValueError: refused
+        self.estimator = build_estimator(self.settings, path.parent)
+        cam = self.estimator.cameras[0].intrinsics
+        self.expected = (cam.width, cam.height)
+        self.pairer = FramePairer()
+        body = node.params['taclink_link_body']
+        self.body_id = node.arm.model.body(body).id
+        self.costs: List[float] = []
+        self.faults = diag.Counts()
+        self.last_fault = ''
+        self.subs = [node.create_subscription(Image, f'/taclink/cam{i}/image_raw',
+                                              self._on_image(i), STREAM) for i in (0, 1)]
+        self.contacts_pub = node.create_publisher(PointCloud2, '/contact/taclink/contacts',
+                                                  STREAM)
+        self.depth_pub = node.create_publisher(Float64, '/contact/taclink/depth', STREAM)
+
+    def parameters_changed(self, changed: Dict[str, Any]) -> None:
+        pass
+
+    def _fault(self, key: str, reason: str) -> None:
+        self.faults[key] += 1
+        self.last_fault = reason
+        self.node.reject(f'taclink_{key}', f'TacLink sensor fault: {reason}')
+
+    def _on_image(self, camera: int):
+        from tactile_arm.taclink.estimator_config import image_from_fields
+
+        def image_callback(msg: Image) -> None:
+            t = from_time(msg.header.stamp)
+            self.node.saw_stamp(t)
+            image, fault = image_from_fields(msg.height, msg.width, msg.encoding, msg.step,
+                                             bytes(msg.data), self.expected)
+            if fault is not None:
+                self._fault(fault[0].name.lower(), f'cam{camera}: {fault[1]}')
+                return
+            stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            pair = self.pairer.add(camera, stamp_ns, (msg.header.stamp, image))
+            if pair is not None:
+                self.update(t, pair[1][0], pair[1][1], pair[2][1])
+        return image_callback
+
+    def update(self, t: float, stamp, image0: np.ndarray, image1: np.ndarray) -> None:
+        from tactile_arm.taclink.estimator_config import contact_in_world
+        state = self.node.inputs.nearest(self.node.inputs.states, t)
+        if state is None:
+            self.node.reject('joint_states_missing', 'no valid joint state yet: no estimate')
+            return
+        if abs(state[0] - t) > self.node.params['max_input_age_s']:
+            self.node.reject('joint_states_stale', f'joint state of t={state[0]:.3f} s is '
+                             f'stale for the images of t={t:.3f} s: no estimate')
+            return
+        start = time.perf_counter()
+        estimate = self.estimator.estimate((image0, image1))
+        self.costs.append(time.perf_counter() - start)
+        if not estimate.ok:
+            self._fault(estimate.faults[0].fault.name.lower() if estimate.faults else
+                        'fault', estimate.reason)
+            return
+        arm = self.node.arm
+        arm.set_state(state[1], state[2])
+        rot = arm.data.xmat[self.body_id].reshape(3, 3)
+        pos = arm.data.xpos[self.body_id]
+        rows = []
+        for contact in estimate.contacts:
+            point, force = contact_in_world(contact, rot, pos)
+            rows.append(np.concatenate([point, force, [contact.depth]]))
+        self.depth_pub.publish(Float64(data=float(estimate.contact_depth)))
+        self.contacts_pub.publish(point_cloud(stamp, 'world', ('x', 'y', 'z', 'fx', 'fy', 'fz',
+                                                               'depth'),
+                                              np.array(rows).reshape(-1, 7)))
+        if rows:
+            strongest = max(rows, key=lambda r: r[6])
+            self.node.publish_estimate(stamp, strongest[:3], strongest[3:6])
+        else:
+            self.node.publish_estimate(stamp, None, np.zeros(3))
+
+    def diagnostics(self) -> List:
+        faults = sum(self.faults.values())
+        cost = np.array(self.costs[-500:]) * 1e3 if self.costs else np.zeros(1)
+        values = {'updates': len(self.costs), 'faults': faults,
+                  'frames_dropped_unpaired': self.pairer.dropped,
+                  'cost_ms_mean': float(cost.mean()), 'cost_ms_max': float(cost.max()),
+                  'alpha_f_N_per_m': self.settings.alpha_f_N_per_m}
+        values.update({f'fault_{k}': v for k, v in self.faults.items()})
+        level = diag.ERROR if self.last_fault else diag.OK
+        message = f'sensor fault: {self.last_fault}' if self.last_fault else 'ok'
+        self.last_fault = ''
+        return [diag.status('force_estimator: taclink', level, message, values)]
+
+
+SOURCES = {TaxelPath.name: TaxelPath, TacLinkPath.name: TacLinkPath}
 
 
 class ForceEstimator(Node):
@@ -305,7 +416,8 @@ class ForceEstimator(Node):
                               check=check_values)       # e.g. min peak below the threshold
         self.source_names = sources(self.params)                   # ValueError: refused
         joints = split_names(self.params['joints'], 'joints')
-        patches = split_names(self.params['taxel_patches'], 'taxel_patches')
+        patches = split_names(self.params['taxel_patches'], 'taxel_patches') \
+            if 'taxel' in self.source_names else []
         self.arm = ArmModel.from_name(self.params['model'], joints, patches)
         self.counts = diag.Counts()
         self.newest_stamp = -np.inf
