@@ -1,11 +1,11 @@
-# TacLink estimator settings (paper 001): read by the TacLink path of force_estimator and the
-# batch tools (tactile_arm/taclink/estimator_config.py describes every key; docs/taclink.md the
-# calibration). `tactile-arm calibrate taclink --write-config` rewrites alpha_f_N_per_m and the
-# calibration record; the thresholds are kept.
-#   alpha_f_N_per_m          Eq. 5, f_c = alpha_f d_c (the paper: 54.3)
-#   contact_on_threshold_m   loading: a contact is reported from this depth (the paper: 5 mm)
-#   contact_off_threshold_m  unloading: a reported contact is held down to this depth (hysteresis;
-#                            equal to the on threshold: none)
+# TacLink estimator settings (paper 001), read by the TacLink path of force_estimator
+# and the batch tools; tactile_arm/taclink/estimator_config.py describes every key and
+# docs/taclink.md the calibration. `tactile-arm calibrate taclink --write-config` rewrites
+# alpha_f_N_per_m and the calibration record; the thresholds are kept.
+#   alpha_f_N_per_m            Eq. 5, f_c = alpha_f d_c (the paper: 54.3)
+#   contact_on_threshold_m     loading: a contact is reported from this depth (the paper: 5 mm)
+#   contact_off_threshold_m    unloading: a reported contact is held down to this depth
+#                              (hysteresis; equal to the on threshold: none)
 #   contact_force_threshold_N  derived: alpha_f * on threshold, the eps_c of Eq. 6 it implies
 format: tactile_arm.taclink.estimator/1
 alpha_f_N_per_m: 54.04
@@ -16,14 +16,28 @@ peak_prominence_m: 0.003
 location_fraction: 0.3
 depth_model: geometric
 learned_model_file: taclink_depth_mlp.npz
-camera_calibrations: [taclink_cam0.yaml, taclink_cam1.yaml]
+camera_calibrations:
+- taclink_cam0.yaml
+- taclink_cam1.yaml
 contact_force_threshold_N: 0.2702
 calibration:
-  command: tactile-arm calibrate taclink --json /tmp/tl/out/cal.json --plot /tmp/tl/out/cal.png
-    --write-config
+  command: tactile-arm calibrate taclink --json taclink_calibration.json --plot
+    docs/taclink_calibration.png --write-config
   date: '2026-12-13'
-  figures: {alpha_f_N_per_m: 54.0442, min_depth_mm: 5.0754, min_force_N: 0.2192, release_depth_mm: 2.9207,
-    depth_rms_error_mm: 0.2564, region_force_deviation_pct: 3.6145, region_compare_depth_mm: 23.0,
-    force_at_5mm_N: 0.2192, force_at_max_depth_N: 1.402, location_error_mean_mm: 1.1575}
-  skin_constants: {NODE_MASS: 0.002, NODE_STIFFNESS: 2.6, NODE_DAMPING: 0.06, MEMBRANE_STIFFNESS: 7.0,
-    NODE_RADIUS: 0.0075}
+  figures:
+    alpha_f_N_per_m: 54.0442
+    min_depth_mm: 5.0754
+    min_force_N: 0.2192
+    release_depth_mm: 2.9207
+    depth_rms_error_mm: 0.2564
+    region_force_deviation_pct: 3.6145
+    region_compare_depth_mm: 23.0
+    force_at_5mm_N: 0.2192
+    force_at_max_depth_N: 1.402
+    location_error_mean_mm: 1.195
+  skin_constants:
+    NODE_MASS: 0.002
+    NODE_STIFFNESS: 2.6
+    NODE_DAMPING: 0.06
+    MEMBRANE_STIFFNESS: 7.0
+    NODE_RADIUS: 0.0075

@@ -115,7 +115,8 @@ def register_bench(bsub) -> None:
                         '(/taclink/cam{0,1}/image_raw); `tactile-arm bag record` records them '
                         'as another process, without and with zstd. Prints published vs '
                         'recorded counts per topic, the recorder\'s CPU and the MB/s written. '
-                        'Runs in its own ROS domain (localhost only).')
+                        'Runs in its own ROS domain (localhost only). Exit status 1 if a '
+                        'message was lost.')
     b.add_argument('--duration', type=float, default=60.0,
                    help='publishing time per run in seconds (the issue\'s figure: 600)')
     b.add_argument('--compression', nargs='+', choices=('none', 'zstd', 'lz4'),
@@ -126,6 +127,9 @@ def register_bench(bsub) -> None:
                    help='the recorder\'s --queue-depth (default 1000)')
     b.add_argument('--publisher-depth', type=int, default=100, metavar='N',
                    help='the publishers\' queue depth (default 100, the STREAM profile\'s)')
+    b.add_argument('--stall-recorder', type=float, default=0.0, metavar='MS',
+                   help='stop the recorder process (SIGSTOP) for MS milliseconds every 5 s, '
+                   'to see what a descheduled recorder costs (default 0: never)')
     b.add_argument('--keep', default='', metavar='DIR',
                    help='keep the bags under DIR (default: deleted after each run)')
     b.add_argument('--json', default='', help='write the figures to FILE')
@@ -347,7 +351,7 @@ def _recorder_backlog(log: Path) -> int:
 
 
 def _bench_run(compression: str, duration: float, work: Path, env: Dict[str, str],
-               recorder_args: List[str], publisher_depth: int) -> dict:
+               recorder_args: List[str], publisher_depth: int, stall_ms: float = 0.0) -> dict:
     """One recording: publisher and recorder as processes; the figures of the run."""
     from tactile_arm.bag import read_metadata
     bag = work / f'bench_{compression}'
@@ -373,8 +377,23 @@ def _bench_run(compression: str, duration: float, work: Path, env: Dict[str, str
             if word in ('START', 'END') and recorder.poll() is None:
                 marks[word] = (time.monotonic(), _proc_cpu_s(recorder.pid), _busy_cpu_s())
 
+    def stall() -> None:   # SIGSTOP the recorder for stall_ms every 5 s of publishing
+        while 'START' not in marks and publisher.poll() is None:
+            time.sleep(0.05)
+        while 'END' not in marks and publisher.poll() is None:
+            time.sleep(5.0)
+            if 'END' in marks or recorder.poll() is not None:
+                break
+            os.kill(recorder.pid, signal.SIGSTOP)
+            time.sleep(stall_ms / 1000.0)
+            os.kill(recorder.pid, signal.SIGCONT)
+            stalls.append(stall_ms)
+
+    stalls: List[float] = []
     watcher = threading.Thread(target=watch, daemon=True)
     watcher.start()
+    if stall_ms > 0:
+        threading.Thread(target=stall, daemon=True).start()
     try:
         publisher.wait(duration + 120)
         watcher.join(5)
@@ -412,6 +431,8 @@ def _bench_run(compression: str, duration: float, work: Path, env: Dict[str, str
         'publisher_max_lateness_ms': published['max_lateness_ms'],
         'publisher_skipped_ticks': published['skipped_ticks'],
         'publisher_depth': publisher_depth,
+        'recorder_stalls': len(stalls),
+        'recorder_stall_ms': stall_ms,
     }
     return figures
 
@@ -428,18 +449,21 @@ def bench_bag(args) -> int:
         try:
             figures = _bench_run(compression, args.duration, work, env,
                                  ['--queue-depth', str(args.queue_depth)],
-                                 args.publisher_depth)
+                                 args.publisher_depth, args.stall_recorder)
         finally:
             if not args.keep:
                 shutil.rmtree(work, ignore_errors=True)
         runs.append(figures)
         print(f'compression {compression}: {figures["duration_s"]:.1f} s, recorder CPU '
-              f'{figures["recorder_cpu_percent"]:.0f} % of one core, written '
+              f'{figures["recorder_cpu_percent"]:.0f} % of one core (writer backlog at most '
+              f'{figures["recorder_max_backlog"]} messages), written '
               f'{figures["written_MB_per_s"]:.2f} MB/s (published '
               f'{figures["published_MB_per_s"]:.2f} MB/s); publisher max lateness '
               f'{figures["publisher_max_lateness_ms"]:.1f} ms, '
               f'{figures["publisher_skipped_ticks"]} ticks dropped after stalls; machine '
-              f'{figures["machine_busy_percent"]:.0f} % busy', flush=True)
+              f'{figures["machine_busy_percent"]:.0f} % busy'
+              + (f'; recorder stopped {figures["recorder_stalls"]} x {args.stall_recorder:g} ms'
+                 if args.stall_recorder else ''), flush=True)
         for topic, counts in figures['topics'].items():
             print(f'  {topic:28s} published {counts["published"]:8d}  recorded '
                   f'{counts["recorded"]:8d}  lost {counts["lost"]:d}', flush=True)

@@ -9,8 +9,13 @@
 * The ``taclink_camera`` node as its own process, fed 500 Hz node clouds from this process
   (a static skin; one indenter pressing in and out; every node moving every cloud, the worst
   case): frame pairs/s it publishes, its CPU, and cloud -> image latency.
-* Graph latency camera frame -> ``/contact/wrench``: needs the TacLink path of
-  ``force_estimator``; reported as null with the reason until it exists.
+* Graph latency camera frame -> ``/contact/wrench``: ``arm_driver`` (at ``--graph-rtf`` of real
+  time, 0.5: the driver alone takes a core at 1.0 and the 2-core VM then starves every other
+  process), ``taclink_camera`` and ``force_estimator`` (sources ``taclink``) as separate
+  processes; this process receives cam1's image (published after cam0's) and the wrench and
+  takes, per stamp, the wrench's arrival minus the image's (the estimator's own receive path
+  is the same transport); joint 1 presses the skin into the gauge halfway through. Null with
+  the reason when the estimator has no TacLink path.
 """
 
 import json
@@ -36,6 +41,12 @@ def register_bench(bsub) -> None:
     t.add_argument('--duration', type=float, default=5.0,
                    help='seconds per camera node scenario')
     t.add_argument('--no-node', action='store_true', help='skip the camera node process')
+    t.add_argument('--no-graph', action='store_true',
+                   help='skip the driver + camera + estimator latency')
+    t.add_argument('--graph-duration', type=float, default=8.0,
+                   help='seconds of the graph latency run')
+    t.add_argument('--graph-rtf', type=float, default=0.5,
+                   help='real-time factor of the driver during the graph latency run')
     t.add_argument('--json', default='', help='write the figures to FILE')
     t.set_defaults(bench_main=bench_taclink)
 
@@ -72,8 +83,8 @@ def _clouds(scenario: str, count: int = 250) -> List[Any]:
 
     ``static_skin``: the skin at rest; ``pressing``: one indenter 0 -> 20 mm -> 0 in
     ``count`` clouds (the pressed markers move every cloud); ``all_moving``: every node
-    moves every cloud (the whole skin breathing by up to 1 mm, as the arm's accelerations
-    shake it): a full redraw each frame, the worst case.
+    moves every cloud (the whole skin breathing by 2 mm in 40 clouds, up to 0.16 mm a cloud,
+    as the arm's accelerations shake it): a full redraw each frame, the worst case.
     """
     import numpy as np
     from tactile_arm.ros.conversions import point_cloud
@@ -84,12 +95,13 @@ def _clouds(scenario: str, count: int = 250) -> List[Any]:
     g = BarrelGeometry()
     rest = g.node_rest_positions()
     out = []
-    for k in range(1 if scenario == 'static_skin' else count):
-        phase = 0.5 * (1.0 - np.cos(2.0 * np.pi * k / count))
+    period = 40 if scenario == 'all_moving' else count
+    for k in range({'static_skin': 1, 'all_moving': period}.get(scenario, count)):
+        phase = 0.5 * (1.0 - np.cos(2.0 * np.pi * k / period))
         if scenario == 'pressing':
             depths = single_indentation_depths(g, 0.13, 2.8, 0.02 * phase)
         elif scenario == 'all_moving':
-            depths = np.full(g.n_nodes, 0.001 * phase)
+            depths = np.full(g.n_nodes, 0.002 * phase)
         else:
             depths = np.zeros(g.n_nodes)
         nodes = rest - depths[:, None] * g.radial_directions()
@@ -188,15 +200,111 @@ def camera_node_figures(rate: float, duration: float) -> Dict[str, Any]:
     return results
 
 
-def graph_latency() -> Dict[str, Optional[Any]]:
+def graph_latency(duration: Optional[float] = None, rtf: float = 0.5
+                  ) -> Dict[str, Optional[Any]]:
+    """Camera frame -> /contact/wrench latency in the graph (``duration`` None: only say
+    whether it can be measured)."""
     from tactile_arm.estimation import node_config
     sources = getattr(node_config, 'KNOWN_SOURCES', ())
-    if 'taclink' in sources:
+    if 'taclink' not in sources:
         return {'latency_ms_p99': None,
-                'latency_note': 'force_estimator lists a taclink source: extend '
-                                'tactile_arm/cli/bench_taclink.py to measure it'}
-    return {'latency_ms_p99': None,
-            'latency_note': LATENCY_NOTE.format(sources=', '.join(sources) or 'none')}
+                'latency_note': LATENCY_NOTE.format(sources=', '.join(sources) or 'none')}
+    if duration is None:
+        return {'latency_ms_p99': None, 'latency_note': 'not measured (--no-graph)'}
+    return graph_latency_figures(duration, rtf)
+
+
+UR5E_JOINTS = ('shoulder_pan_joint,shoulder_lift_joint,elbow_joint,wrist_1_joint,'
+               'wrist_2_joint,wrist_3_joint')
+
+
+def graph_latency_figures(duration: float, rtf: float = 0.5) -> Dict[str, Any]:
+    """arm_driver + taclink_camera + force_estimator (taclink) as processes; per stamp the
+    /contact/wrench arrival minus the cam1 image's arrival, in this process."""
+    import numpy as np
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.experimental import EventsExecutor
+    from sensor_msgs.msg import Image
+    from std_msgs.msg import Float64MultiArray
+    from tactile_arm.cli.run import executable_path
+    from tactile_arm.resources import share_dir
+    from tactile_arm.ros.qos import COMMAND, STREAM
+
+    config = share_dir() / 'config'
+    commands = [
+        [str(executable_path('arm_driver')), '--ros-args', '--params-file',
+         str(config / 'arm_driver.yaml'), '-p', f'real_time_factor:={rtf}'],
+        [str(executable_path('taclink_camera')), '--ros-args', '--params-file',
+         str(config / 'taclink_camera.yaml'), '-p', 'use_sim_time:=true'],
+        [str(executable_path('force_estimator')), '--ros-args', '--params-file',
+         str(config / 'force_estimator.yaml'), '-p', 'use_sim_time:=true', '-p',
+         'sources:=taclink', '-p', 'model:=ur5e_taclink', '-p', f'joints:={UR5E_JOINTS}']]
+    procs = [subprocess.Popen(c, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              start_new_session=True) for c in commands]
+    rclpy.init()
+    node = rclpy.create_node('bench_taclink_latency')
+    executor = EventsExecutor()
+    executor.add_node(node)
+    arrivals: List[Dict[int, float]] = [{}, {}]          # cam1, wrench: stamp -> t
+
+    def stamp_ns(raw: bytes) -> int:                    # std_msgs/Header first, after CDR's
+        return int.from_bytes(raw[4:8], 'little', signed=True) * 1_000_000_000 \
+            + int.from_bytes(raw[8:12], 'little')       # 4-byte encapsulation header
+
+    def on(index: int):
+        def callback(raw: bytes) -> None:
+            arrivals[index].setdefault(stamp_ns(raw), time.monotonic())
+        return callback
+
+    node.create_subscription(Image, '/taclink/cam1/image_raw', on(0), STREAM, raw=True)
+    node.create_subscription(WrenchStamped, '/contact/wrench', on(1), STREAM, raw=True)
+    pub = node.create_publisher(Float64MultiArray, '/joint_velocity_controller/commands',
+                                COMMAND)
+    try:
+        end = time.monotonic() + 60.0
+        while not arrivals[1] and time.monotonic() < end:      # start-up and discovery
+            executor.spin_once(timeout_sec=0.05)
+        settle = time.monotonic() + 2.0                         # any start-up backlog
+        while time.monotonic() < settle:
+            executor.spin_once(timeout_sec=0.05)
+        if not arrivals[1]:
+            raise RuntimeError('no /contact/wrench from force_estimator within 60 s')
+        for a in arrivals:
+            a.clear()
+        start = time.monotonic()
+        next_command = start
+        while time.monotonic() - start < duration:
+            now = time.monotonic()
+            if now >= next_command:            # press the skin in the second half, then hold
+                t = now - start
+                speed = 0.1 if 0.5 * duration <= t < 0.5 * duration + 0.85 else 0.0
+                pub.publish(Float64MultiArray(data=[speed, 0.0, 0.0, 0.0, 0.0, 0.0]))
+                next_command = now + 0.01
+            executor.spin_once(timeout_sec=0.002)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for proc in procs:
+            os.killpg(proc.pid, signal.SIGINT)
+        for proc in procs:
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+    common = set(arrivals[0]) & set(arrivals[1])
+    lat = np.array([arrivals[1][s] - arrivals[0][s] for s in sorted(common)]) * 1e3
+    return {'latency_ms_p99': float(np.percentile(lat, 99)) if lat.size else None,
+            'latency_ms_p50': float(np.percentile(lat, 50)) if lat.size else None,
+            'latency_ms_max': float(lat.max()) if lat.size else None,
+            'latency_pairs': int(lat.size),
+            'frames_received': int(len(arrivals[0])),
+            'wrenches_received': int(len(arrivals[1])),
+            'driver_real_time_factor': rtf,
+            'latency_note': f'camera frame (cam1, received here) -> /contact/wrench (received '
+                            f'here); driver (real-time factor {rtf:g}) + camera + estimator as '
+                            f'processes, 100 Hz frames, no contact then a press'}
 
 
 def bench_taclink(args) -> int:
@@ -220,8 +328,15 @@ def bench_taclink(args) -> int:
                   f'({s["clouds_sent_per_s"]:.0f} clouds/s sent), CPU '
                   f'{s["node_cpu_percent"]:.0f} %, cloud -> image latency p99 {p99} ms',
                   flush=True)
-    figures.update(graph_latency())
-    print(f'camera frame -> /contact/wrench p99: {figures["latency_note"]}')
+    figures.update(graph_latency(None if args.no_graph else args.graph_duration,
+                                 args.graph_rtf))
+    if figures['latency_ms_p99'] is None:
+        print(f'camera frame -> /contact/wrench p99: {figures["latency_note"]}')
+    else:
+        print(f'camera frame -> /contact/wrench (driver + camera + estimator processes): '
+              f'p50 {figures["latency_ms_p50"]:.2f} ms, p99 {figures["latency_ms_p99"]:.2f} ms,'
+              f' max {figures["latency_ms_max"]:.1f} ms over {figures["latency_pairs"]} '
+              f'frame pairs; target p99 <= 2 ms')
     if args.json:
         with open(args.json, 'w') as fh:
             json.dump(figures, fh, indent=2)

@@ -1,8 +1,8 @@
 """``tactile-arm calibrate taclink`` and ``tactile-arm calibrate taclink-train`` (paper 001).
 
 Not a sub-command module of its own: ``tactile_arm/cli/calibrate.py`` adds these two kinds
-with ``add_to(calibrate_subparsers)`` (each sets ``calibrate_main``). Until it does, the same
-commands run as ``python -m tactile_arm.cli.calibrate_taclink taclink ...``.
+with ``add_to(calibrate_subparsers)`` (each sets ``calibrate_main``); ``python -m
+tactile_arm.cli.calibrate_taclink taclink ...`` runs them without the rest of the CLI.
 
 * ``taclink``: Sec. IV-A in simulation (``tactile_arm.taclink.calibration``): the gauge
   fixture pressed normal to the skin in 1 mm steps to 25 mm at the centre and 50 mm to either
@@ -60,7 +60,7 @@ def add_to(csub) -> None:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     r.add_argument('--out', default=DEFAULT_MODEL, help='model file to write (.npz)')
     r.add_argument('--json', default='', metavar='FILE', help='write the comparison')
-    r.add_argument('--presses', type=int, default=48, help='random presses (one pose each)')
+    r.add_argument('--presses', type=int, default=120, help='random presses (one pose each)')
     r.add_argument('--held-out', type=float, default=0.25, help='share of presses held out')
     r.add_argument('--synthetic', type=int, default=0,
                    help='add this many synthetic indenter frames (deformation.py) to training')
@@ -149,7 +149,11 @@ alpha_f_N_per_m and the calibration record; the thresholds are kept.
 
 
 def _command_line() -> str:
-    return 'tactile-arm calibrate ' + ' '.join(sys.argv[1:]) if sys.argv[1:] else ''
+    """The command as a user typed it (``tactile-arm calibrate ...`` or the module form)."""
+    args = sys.argv[1:]
+    if not args:
+        return ''
+    return 'tactile-arm ' + ' '.join(args if args[0] == 'calibrate' else ['calibrate'] + args)
 
 
 def _plain(value: Any) -> Any:

@@ -583,7 +583,8 @@ def plot_calibration(run: CalibrationRun, figures: Dict[str, Any],
     ax.axhline(on, color='tab:red', lw=0.8, ls=':', label=f'contact threshold {on:.0f} mm')
     ax.set_xlabel('true contact depth (mm)')
     ax.set_ylabel('estimated contact depth (mm)')
-    ax.set_title(f'(a) depth, {centre}: RMS {figures["depth_rms_error_mm"]:.2f} mm')
+    ax.set_title(f'(a) depth, {centre}\n(RMS 5-25 mm, all regions: '
+                 f'{figures["depth_rms_error_mm"]:.2f} mm)')
     ax.legend(fontsize=7)
     ax = axes[1]
     ax.plot([r.depth_mm for r in load], [r.force_N for r in load], 's', mfc='none',
@@ -596,7 +597,7 @@ def plot_calibration(run: CalibrationRun, figures: Dict[str, Any],
                                              f'$\\alpha_f$ = {alpha:.1f} N/m')
     ax.set_xlabel('true contact depth (mm)')
     ax.set_ylabel('force (N)')
-    ax.set_title('(a) force vs depth (Eq. 5)')
+    ax.set_title(f'(a) gauge force vs depth, {centre}\n(Eq. 5 fit)')
     ax.legend(fontsize=7)
     ax = axes[2]
     top_f = 0.0
@@ -612,7 +613,7 @@ def plot_calibration(run: CalibrationRun, figures: Dict[str, Any],
     ax.plot([0, top_f], [0, top_f], 'k--', lw=0.8)
     ax.set_xlabel('true (gauge) force (N)')
     ax.set_ylabel('calibrated force $\\alpha_f \\hat d_c$ (N)')
-    ax.set_title(f'(b) regions: max deviation {figures["region_force_deviation_pct"]:.1f} % '
+    ax.set_title(f'(b) regions: max deviation {figures["region_force_deviation_pct"]:.1f} %\n'
                  f'at {figures["region_compare_depth_mm"]:.0f} mm')
     ax.legend(fontsize=7)
     ax = axes[3]
@@ -626,7 +627,7 @@ def plot_calibration(run: CalibrationRun, figures: Dict[str, Any],
     ax.set_xlabel('true contact depth (mm)')
     ax.set_ylabel('force (N)')
     off = 1e3 * run.settings.contact_off_threshold_m
-    ax.set_title(f'(c) hysteresis: on {on:.0f} mm, off {off:.0f} mm')
+    ax.set_title(f'(c) reported force, {centre}\n(hysteresis: on {on:.0f} mm, off {off:.0f} mm)')
     ax.legend(fontsize=7)
     for ax in axes:
         ax.grid(True, alpha=0.3)

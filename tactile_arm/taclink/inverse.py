@@ -17,12 +17,13 @@ gives the blobs in order to the other rings. It needs every blob on its ring's s
 between rest and bone, and pays for hidden rings that their crest cannot hide (lost markers:
 merged or missed blobs), for a second block, and slightly for the depth it implies. A
 nearest-neighbour match to the rest markers is the fallback hypothesis. The two cameras'
-hypotheses are chosen jointly per spoke, paying for disagreement on the rings both see and
-for a ring that one camera hides although the other camera's depth for it would bring it out
-from behind its crest (a hidden marker is at most as deep as its crest's angle allows: two
-rings pressed equally by a flat pad are otherwise indistinguishable from one hidden ring and
-a shallower neighbour). A spoke whose n blobs all lie on their own rings' segments takes them
-directly (fast path); only the others are evaluated, all at once as small arrays.
+hypotheses are chosen jointly per spoke, paying for disagreement on the rings both see and,
+up to ``hidden_excess_cap``, for a ring that one camera hides although the other camera's
+depth for it would bring it out from behind its crest (a hidden marker is at most as deep as
+its crest's angle allows: two rings pressed equally by a flat pad are otherwise
+indistinguishable from one hidden ring and a shallower neighbour). A spoke whose n blobs all
+lie on their own rings' segments takes them directly (fast path); only the others are
+evaluated, all at once as small arrays.
 
 Fusion. Where both cameras see a node their depths are averaged by precision if they agree,
 else the smaller is kept (a wrongly associated blob implies too deep a marker). A node that no
@@ -62,6 +63,8 @@ class InverseConfig:
     fallback_cost: float = 20.0          # cost of the nearest-neighbour fallback
     extra_block_cost: float = 2.0        # cost of a second hidden block on one spoke
     retry_cost: float = 4.0              # joint cost above which two blocks are tried
+    hidden_excess_cap: float = 1.0       # cost at most of a hidden ring the other camera
+                                         # sees deeper than its crest allows (per ring)
 
     def __post_init__(self) -> None:
         if not 0.0 < self.field_fraction <= 1.0:
@@ -71,7 +74,8 @@ class InverseConfig:
             if getattr(self, name) <= 0.0:
                 raise ValueError(f'{name} must be positive')
         for name in ('occlusion_margin_px', 'disagreement_per_mm', 'prior_per_mm',
-                     'lost_marker_cost', 'fallback_cost', 'extra_block_cost', 'retry_cost'):
+                     'lost_marker_cost', 'fallback_cost', 'extra_block_cost', 'retry_cost',
+                     'hidden_excess_cap'):
             if getattr(self, name) < 0.0:
                 raise ValueError(f'{name} must be >= 0')
 
@@ -362,9 +366,15 @@ class GeometricInverse:
         diff[np.isnan(diff)] = 0.0
         # A ring hidden in one camera may not be deeper, by the other camera, than its crest
         # lets it be and still stay hidden.
-        excess = np.maximum(np.nan_to_num(d1, nan=0.0) - h_bound[:m][:, :, None, ov0], 0.0) \
-            + np.maximum(np.nan_to_num(d0, nan=0.0) - h_bound[m:][:, None, :, ov1], 0.0)
-        total = self.config.disagreement_per_mm * 1e3 * (diff + excess).sum(axis=3) \
+        # Capped (``hidden_excess_cap``): the other camera's blob may be right and this one's
+        # simply lost (merged or faint at the bone); the cap still tips the choice between
+        # two otherwise equal readings of a plateau.
+        c = self.config
+        per_m = c.disagreement_per_mm * 1e3
+        excess = np.fmax(d1 - h_bound[:m][:, :, None, ov0], 0.0) \
+            + np.fmax(d0 - h_bound[m:][:, None, :, ov1], 0.0)     # fmax: NaN (no blob) -> 0
+        total = per_m * diff.sum(axis=3) \
+            + np.minimum(per_m * excess, c.hidden_excess_cap).sum(axis=3) \
             + h_cost[:m, :, None] + h_cost[m:, None, :]
         h = total.shape[2]
         flat = total.reshape(m, -1)
@@ -408,10 +418,12 @@ class GeometricInverse:
         cost[~feasible] = _BIG
         # Deeper than this, a hidden marker's angle would drop below its crest (the theta
         # tolerance keeps the bound lenient); rings without a crest are not bounded.
-        with np.errstate(invalid='ignore'):
-            edge = np.clip(crest - tol, 0.0, 0.5 * np.pi - 1e-6)
-            bound = radius[:, None, :] - axial[:, None, :] * np.tan(edge)
-        bound = np.where(hidden & np.isfinite(crest), np.maximum(bound, 0.0), np.inf)
+        bound = np.full(hidden.shape, np.inf)
+        bounded = hidden & np.isfinite(crest) & feasible[:, :, None]
+        if bounded.any():
+            s_i, _, r_i = np.nonzero(bounded)
+            edge = np.clip((crest - tol)[bounded], 0.0, 0.5 * np.pi - 1e-6)
+            bound[bounded] = np.maximum(radius[s_i, r_i] - axial[s_i, r_i] * np.tan(edge), 0.0)
         return depth, cost, bound
 
     def nodal_depths(self, blobs: Sequence[Blobs]) -> Tuple[np.ndarray, np.ndarray]:

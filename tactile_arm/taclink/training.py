@@ -32,7 +32,7 @@ from tactile_arm.taclink.renderer import RenderConfig, TacLinkRenderer
 class SimDataConfig:
     """Random presses of the gauge fixture into the MuJoCo skin."""
 
-    presses: int = 48                     # one random pose and depth each
+    presses: int = 120                    # one random pose and depth each
     max_depth_range: Tuple[float, float] = (0.006, 0.025)   # m, deepest point of a press
     offset_range: Tuple[float, float] = (-0.09, 0.09)       # m along the link from mid
     press_speed: float = 0.02             # m/s in and out

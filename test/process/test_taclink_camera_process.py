@@ -49,20 +49,24 @@ def test_camera_renders_the_driver_skin_with_stamps_and_calibration(procs):
         infos = [probe.collect(CameraInfo, f'/taclink/cam{i}/camera_info') for i in (0, 1)]
         clouds = probe.collect(PointCloud2, '/sim/taclink/nodes')
         states = probe.collect(JointState, '/joint_states', depth=10, reliable=False)
-        assert probe.spin_until(lambda: all(len(m) >= 20 for m in images + infos), UP), \
-            procs.log(camera) + procs.log(driver)
+        def seen(i):
+            # image stamps while the probe also received the clouds (its cloud subscription
+            # may have matched later than the camera's)
+            if not clouds:
+                return set()
+            first, last = _stamp(clouds[0]), _stamp(clouds[-1])
+            return {_stamp(m) for m in images[i] if first <= _stamp(m) <= last}
 
+        assert probe.spin_until(lambda: all(len(m) >= 20 for m in images + infos)
+                                and len(seen(0)) >= 10 and len(seen(1)) >= 10, UP), \
+            procs.log(camera) + procs.log(driver)
         cloud_stamps = {_stamp(m) for m in clouds}
-        first, last = min(cloud_stamps), max(cloud_stamps)
         for i in (0, 1):
             for msg in images[i]:
                 assert (msg.width, msg.height, msg.step) == (320, 240, 320)
                 assert msg.encoding == 'mono8' and len(msg.data) == 320 * 240
                 assert msg.header.frame_id == f'taclink_cam{i}'
-            # every image is stamped with the cloud it was rendered from (of those the probe
-            # received: its subscription may have matched later than the camera's)
-            seen = {_stamp(m) for m in images[i] if first <= _stamp(m) <= last}
-            assert len(seen) >= 10 and seen <= cloud_stamps
+            assert seen(i) <= cloud_stamps     # stamped with the cloud it was rendered from
             yaml_info = CameraIntrinsics.load_yaml(ROOT / 'config' / f'taclink_cam{i}.yaml')
             info = infos[i][-1]
             assert (info.width, info.height) == (yaml_info.width, yaml_info.height)

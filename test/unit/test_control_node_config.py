@@ -86,8 +86,11 @@ def test_status_line_shows_the_contact_force_vector():
 def test_launch_starts_the_teleop_only_when_asked():
     path = ROOT / 'launch' / 'ur5e_taclink.launch.yaml'
     names = [n.name for n in parse_launch(path, {})]
-    assert names == ['arm_driver', 'admittance_controller']
-    nodes = parse_launch(path, {'teleop': 'true',
+    assert names == ['arm_driver', 'taclink_camera', 'force_estimator', 'admittance_controller']
+    stiff = [n.name for n in parse_launch(path, {'link': 'stiff', 'sensing': 'false',
+                                                 'contact_source': 'observer'})]
+    assert stiff == ['arm_driver', 'admittance_controller']
+    nodes = parse_launch(path, {'teleop': 'true', 'sensing': 'false',
                                 'contact_wrench': '/ground_truth/contact_wrench',
                                 'contact_point': '/ground_truth/contact_point'})
     by_name = {n.name: n for n in nodes}

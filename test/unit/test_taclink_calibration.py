@@ -119,7 +119,7 @@ def test_sim_training_data_fit_and_comparison(tmp_path):
     assert (tmp_path / 'm.npz').stat().st_size < 1_000_000
 
 
-def test_graph_latency_is_null_with_a_reason_until_the_estimator_reads_the_cameras():
+def test_graph_latency_without_a_run_is_null_with_a_reason():
     figures = graph_latency()
     assert figures['latency_ms_p99'] is None and figures['latency_note']
 
