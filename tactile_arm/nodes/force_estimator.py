@@ -336,7 +336,10 @@ class TacLinkPath:
     def _fault(self, key: str, reason: str) -> None:
         self.faults[key] += 1
         self.last_fault = reason
-        self.node.reject(f'taclink_{key}', f'TacLink sensor fault: {reason}')
+        # its own (throttled) call site: a fault is never hidden behind other input warnings
+        self.node.get_logger().error(f'TacLink sensor fault: {reason} '
+                                     f'(x{sum(self.faults.values())})',
+                                     throttle_duration_sec=WARN_THROTTLE_S)
 
     def _on_image(self, camera: int):
         from tactile_arm.taclink.estimator_config import image_from_fields
