@@ -42,7 +42,7 @@ from tactile_arm.estimation.node_config import (
     acceleration_config, check_values, FORCE_ESTIMATOR_PARAMS, sources, taxel_path_config)
 from tactile_arm.estimation.taxel_path import TaxelContactEstimator, TaxelEstimate
 from tactile_arm.ros import diagnostics as diag
-from tactile_arm.ros.conversions import from_time, point_cloud
+from tactile_arm.ros.conversions import from_time, JointIndex, point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.qos import STREAM
@@ -71,7 +71,7 @@ class JointInputs:
             maxlen=HISTORY)                                       # t, q, qd, qdd
         self.torques: Deque[Tuple[float, np.ndarray]] = deque(maxlen=HISTORY)   # t, tau
         self.accel = AccelerationEstimator(len(joints), acceleration_config(node.params))
-        self._index: Dict[Tuple[str, ...], Optional[np.ndarray]] = {}
+        self._index = JointIndex(self.joints)
 
     @staticmethod
     def nearest(history, t: float):
@@ -85,12 +85,8 @@ class JointInputs:
         return best
 
     def index_of(self, names) -> Optional[np.ndarray]:
-        key = tuple(names)
-        if key not in self._index:
-            where = {n: i for i, n in enumerate(key)}
-            self._index[key] = (np.array([where[j] for j in self.joints])
-                                if all(j in where for j in self.joints) else None)
-        return self._index[key]
+        """Positions of our joints in a message's name list (None if one is missing)."""
+        return self._index(names)
 
     def joint_states_callback(self, msg: JointState) -> None:
         index = self.index_of(msg.name)

@@ -11,7 +11,7 @@ torque, with the calibration YAML written by ``tactile-arm calibrate torque-sens
 """
 
 import sys
-from typing import Dict, Optional, Tuple
+from typing import Optional
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -19,6 +19,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from tactile_arm.ros import diagnostics as diag
+from tactile_arm.ros.conversions import JointIndex
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.qos import STREAM
@@ -41,7 +42,7 @@ class TorqueSensors(Node):
         self.counts = diag.Counts()
         self.saturated = np.zeros(len(self.joints), dtype=np.int64)
         self.saturated_now = np.zeros(len(self.joints), dtype=bool)
-        self._index: Dict[Tuple[str, ...], Optional[np.ndarray]] = {}
+        self._index = JointIndex(self.joints)
         self.torque_pub = self.create_publisher(JointState, '/joint_torques', STREAM)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.joint_state_sub = self.create_subscription(
@@ -53,12 +54,7 @@ class TorqueSensors(Node):
 
     def index_of(self, names) -> Optional[np.ndarray]:
         """Positions of our joints in a message's name list (None if one is missing)."""
-        key = tuple(names)
-        if key not in self._index:
-            where = {n: i for i, n in enumerate(key)}
-            self._index[key] = (np.array([where[j] for j in self.joints])
-                                if all(j in where for j in self.joints) else None)
-        return self._index[key]
+        return self._index(names)
 
     def joint_states_callback(self, msg: JointState) -> None:
         index = self.index_of(msg.name)

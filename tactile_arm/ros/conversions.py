@@ -1,6 +1,6 @@
 """Messages <-> numpy, small typed functions (in the style of sensor_msgs_py.point_cloud2)."""
 
-from typing import Sequence, Tuple
+from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -61,3 +61,20 @@ def read_point_cloud(msg: PointCloud2) -> Tuple[Tuple[str, ...], np.ndarray]:
     if buf.size != expected:
         raise ValueError(f'point cloud holds {buf.size} floats, expected {expected}')
     return names, buf.reshape(-1, len(names))
+
+
+class JointIndex:
+    """Positions of a fixed list of joints in messages' name lists (cached per name list)."""
+
+    def __init__(self, joints: Sequence[str]) -> None:
+        self.joints = tuple(joints)
+        self._cache: Dict[Tuple[str, ...], Optional[np.ndarray]] = {}
+
+    def __call__(self, names: Sequence[str]) -> Optional[np.ndarray]:
+        """Indices of our joints in ``names``, or None if one of them is missing."""
+        key = tuple(names)
+        if key not in self._cache:
+            where = {n: i for i, n in enumerate(key)}
+            self._cache[key] = (np.array([where[j] for j in self.joints])
+                                if all(j in where for j in self.joints) else None)
+        return self._cache[key]
