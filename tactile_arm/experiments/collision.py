@@ -100,10 +100,8 @@ class _TacLinkSensing:
             point = pos + rot @ np.asarray(c.location)
             force = rot @ np.asarray(c.force_vector)    # on the arm, inward along the normal
             result = (point, force, float(c.force))
-        elif est.ok:
-            result = None
-        else:
-            result = self.latest   # a faulty frame: keep the last estimate (counted upstream)
+        elif not est.ok:
+            result = self.latest   # a faulty frame: keep the last estimate
         self.pending.append((t + self.latency, result))
 
     def estimate(self, t: float) -> Optional[Tuple[np.ndarray, np.ndarray, float]]:
@@ -222,10 +220,6 @@ def trial_summary(result: TrialResult) -> Dict[str, float]:
     return {'reactive_time_ms': m.reactive_time * 1e3, 'recovery_time_ms': m.recovery_time * 1e3,
             'peak_force_N': m.peak_impact_force, 'protective_stop': result.protective_stop,
             'collided': m.collided}
-
-
-def _finite(values) -> List[float]:
-    return [v for v in values if isinstance(v, float) and math.isfinite(v)]
 
 
 def match_observer_threshold(target_reactive_ms: float, base: TrialConfig,

@@ -26,6 +26,7 @@ from typing import List, Sequence, Tuple
 
 import numpy as np
 
+from tactile_arm.numerics import solve_newton
 from tactile_arm.taclink.geometry import BarrelGeometry
 
 # --- UR5e published parameters ---------------------------------------------------------------
@@ -249,17 +250,7 @@ def ur5e_start_pose(flange_height: float = 0.45) -> List[float]:
         pos, _ = _tool0(pose(x))
         return np.array([math.hypot(pos[0], pos[1]) - MOMENT_ARM_LF, pos[2] - flange_height])
 
-    x = np.array([-1.9, 1.9])
-    for _ in range(50):
-        r = residual(x)
-        if np.max(np.abs(r)) < 1e-12:
-            break
-        jac = np.empty((2, 2))
-        for k in range(2):
-            dx = np.zeros(2)
-            dx[k] = 1e-7
-            jac[:, k] = (residual(x + dx) - r) / 1e-7
-        x = x - np.linalg.solve(jac, r)
+    x = solve_newton(residual, np.array([-1.9, 1.9]))
     _, rot = _tool0(pose(x))
     if np.max(np.abs(residual(x))) > 1e-9 or rot[2, 2] > -0.999999:
         raise RuntimeError('start pose solve did not converge')

@@ -39,6 +39,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from tactile_arm.numerics import solve_newton
 from tactile_arm.taclink.estimator import Status, TacLinkEstimator
 from tactile_arm.taclink.estimator_config import TacLinkSettings
 from tactile_arm.taclink.geometry import BarrelGeometry
@@ -227,17 +228,7 @@ class GaugePress:
             p = d.site_xpos[self._tool_site]
             return np.array([math.hypot(p[0], p[1]), p[2]]) - target
 
-        x = q[1:3].copy()
-        for _ in range(50):
-            r = residual(x)
-            if np.max(np.abs(r)) < 1e-12:
-                break
-            jac = np.empty((2, 2))
-            for k in range(2):
-                dx = np.zeros(2)
-                dx[k] = 1e-7
-                jac[:, k] = (residual(x + dx) - r) / 1e-7
-            x = x - np.linalg.solve(jac, r)
+        x = solve_newton(residual, q[1:3])
         if np.max(np.abs(residual(x))) > 1e-9:
             raise ValueError(f'no arm pose puts the pad {1e3 * offset:+.0f} mm along the link')
         return pose(x)
