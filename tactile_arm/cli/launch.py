@@ -7,6 +7,7 @@ args, ros_args, if, unless), and the substitutions ``$(find-pkg-share pkg)`` and
 ``$(var name)``.
 """
 
+from collections import deque
 import os
 import re
 import selectors
@@ -162,6 +163,11 @@ class ProcessGroup:
         self.procs: Dict[str, subprocess.Popen] = {}
         self.prefix: Dict[str, str] = {}
         self.selector = selectors.DefaultSelector()
+        self.lines: deque = deque(maxlen=200)      # the latest output lines, for seen()
+
+    def seen(self, word: str) -> bool:
+        """Whether one of the latest output lines contains ``word``."""
+        return any(word in line for line in self.lines)
 
     def start(self, name: str, cmd: List[str], env: Dict[str, str]) -> None:
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -184,6 +190,7 @@ class ProcessGroup:
                 continue
             text = chunk.decode(errors='replace')
             for line in text.splitlines():
+                self.lines.append(line)
                 sys.stdout.write(self.prefix[name] + line + '\n')
             sys.stdout.flush()
 
@@ -213,8 +220,33 @@ class ProcessGroup:
         return {name: p.wait() for name, p in self.procs.items()}
 
 
+RECORDER_START_S = 10.0
+
+
+def record_command(directory: str, compression: str) -> List[str]:
+    """``tactile-arm bag record -a`` for ``launch --record``, in this interpreter."""
+    return [sys.executable, '-m', 'tactile_arm.cli.main', 'bag', 'record', '-a', '-o',
+            directory, '--compression', compression]
+
+
+def wait_for_recorder(recorder: ProcessGroup, timeout: float) -> None:
+    """Until the recorder logs that it is up (so the nodes' first topics are caught), or it
+    exits (LaunchError), or ``timeout`` passes."""
+    end = time.monotonic() + timeout
+    proc = recorder.procs['recorder']
+    while time.monotonic() < end:
+        recorder.pump(0.05)
+        if recorder.seen('recording'):
+            return
+        if proc.poll() is not None:
+            raise LaunchError(f'the recorder exited with code {proc.returncode} before it '
+                              'started')
+
+
 def launch_main(args) -> int:
     try:
+        if args.record and Path(args.record).exists():
+            raise LaunchError(f'--record {args.record}: already exists; give a new directory')
         launch_args = {}
         for item in args.launch_args:
             k, sep, v = item.partition(':=')
@@ -245,20 +277,39 @@ def launch_main(args) -> int:
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     env = child_env()
+    recorder: Optional[ProcessGroup] = None
+    recorder_code: Optional[int] = None
     try:
+        if args.record:
+            recorder = ProcessGroup(colour)
+            recorder.start('recorder', record_command(args.record, args.record_compression),
+                           env)
+            wait_for_recorder(recorder, RECORDER_START_S)
         for n in nodes:
             group.start(n.name, n.command(exe_dir), env)
-        print(f'[launch] {args.scenario}: started {", ".join(group.procs)}', flush=True)
+        print(f'[launch] {args.scenario}: started {", ".join(group.procs)}'
+              + (f'; recording to {args.record}' if recorder else ''), flush=True)
         died: Optional[Tuple[str, int]] = None
-        while not stop_requested:
+        end = time.monotonic() + args.duration if args.duration > 0 else None
+        while not stop_requested and (end is None or time.monotonic() < end):
             group.pump(0.1)
-            died = group.first_exit()
+            if recorder is not None:
+                recorder.pump(0.0)
+            died = group.first_exit() or (recorder.first_exit() if recorder else None)
             if died:
                 break
         codes = group.stop()
+        if recorder is not None:          # after the nodes: their last messages are in the bag
+            recorder_code = recorder.stop()['recorder']
     finally:
         for s, h in old.items():
             signal.signal(s, h)
+        if recorder is not None and recorder_code is None:
+            recorder.stop()
+    if recorder is not None and recorder_code not in (0, -signal.SIGINT, -signal.SIGTERM):
+        print(f'[launch] the recorder exited with code {recorder_code}: the bag in '
+              f'{args.record} may be incomplete', file=sys.stderr, flush=True)
+        return 1
     if died is not None:
         name, code = died
         if code != 0:

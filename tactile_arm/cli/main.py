@@ -32,6 +32,14 @@ def _add_launch(sub) -> None:
                    help='override one node parameter (repeatable)')
     p.add_argument('--color', choices=('auto', 'always', 'never'), default='auto')
     p.add_argument('--dry-run', action='store_true', help='print the commands and exit')
+    p.add_argument('--record', default='', metavar='DIR',
+                   help='record every topic of the run to the rosbag2 directory DIR (a '
+                   '`tactile-arm bag record -a` process started before the nodes, stopped after '
+                   'them)')
+    p.add_argument('--record-compression', choices=('none', 'zstd', 'lz4'), default='none',
+                   help='chunk compression of --record')
+    p.add_argument('--duration', type=float, default=0.0, metavar='S',
+                   help='stop everything after S seconds of wall time (0: run until Ctrl-C)')
 
 
 def _add_topic(sub) -> None:

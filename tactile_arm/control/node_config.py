@@ -44,7 +44,8 @@ ADMITTANCE_CONTROLLER_PARAMS = (
               'Diagonal of the virtual stiffness K (Eq. 3), one per joint (the paper: 0)',
               min_value=0.0, max_value=10000.0),
     ParamSpec('eps_c', PAPER_EPS_C,
-              'Contact threshold eps_c on f_c in N (Eq. 6; the TacLink senses from ~0.4 N)',
+              'Contact threshold eps_c on f_c in N (Eq. 6; the paper\'s TacLink senses from '
+              '~0.4 N; config/ sets the sim skin\'s recognised force)',
               min_value=0.001, max_value=100.0),
     ParamSpec('velocity_limit', UR_MAX_VELOCITY, 'Limit on every commanded joint velocity, rad/s',
               min_value=0.001, max_value=10.0),

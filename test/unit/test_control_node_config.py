@@ -24,10 +24,18 @@ def test_controller_defaults_are_the_papers_and_match_the_config_file():
     assert cfg.admittance.damping == (5.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     assert cfg.admittance.stiffness == (0.0,) * 6 and cfg.admittance.eps_c == 0.4
     assert cfg.watchdog.timeout_s == pytest.approx(0.03)
+    # the config file is the defaults but for eps_c: the force the sim's TacLink recognises
+    # (alpha_f x its on-threshold, config/taclink_estimator.yaml), as the batch experiments use
+    calibrated = {'eps_c'}
     for name, specs in (('admittance_controller', ADMITTANCE_CONTROLLER_PARAMS),
                         ('teleop', TELEOP_PARAMS)):
         doc = yaml.safe_load((ROOT / 'config' / f'{name}.yaml').read_text())
-        assert doc[name]['ros__parameters'] == defaults(specs), name
+        shipped = {k: v for k, v in doc[name]['ros__parameters'].items() if k not in calibrated}
+        assert shipped == {k: v for k, v in defaults(specs).items() if k not in calibrated}, name
+    doc = yaml.safe_load((ROOT / 'config' / 'admittance_controller.yaml').read_text())
+    taclink = yaml.safe_load((ROOT / 'config' / 'taclink_estimator.yaml').read_text())
+    assert doc['admittance_controller']['ros__parameters']['eps_c'] == pytest.approx(
+        taclink['contact_force_threshold_N'], abs=0.005)
 
 
 def test_cross_parameter_rules_are_refused_with_a_reason():

@@ -1,0 +1,316 @@
+"""One collision trial of paper 001 through the node graph, as separate processes.
+
+``tactile-arm launch ur5e_taclink teleop:=true profile:=toward_fixture_0pN.yaml`` starts
+arm_driver, taclink_camera, force_estimator, admittance_controller and teleop (the operator's
+constant joint-1 speed toward the fixture, Sec. IV-B); this module watches the run from its own
+node and turns what the graph published into the paper's metrics with the batch's own
+``collision_metrics`` (tactile_arm/metrics/collision.py), so that a graph run and a batch run
+(tactile_arm/experiments/collision.py) are measured the same way:
+
+- gauge force: ``/ground_truth/gauge_wrench`` (the fixture's force gauge, 500 Hz, sim time);
+- reaction: ``/admittance_controller/commanded_velocity`` (qd_d, stamped with the joint state
+  it answers): the reaction starts where qd_d leaves the operator's pre-contact command;
+- the estimate the controller saw: ``/contact/wrench``; the arm: ``/joint_states``.
+
+The driver runs at ``real_time_factor`` (default 0.5): every node works in sim time, so a
+slower driver gives the five processes on a 2-core machine the headroom the 1 kHz loop needs,
+without changing what is simulated. Messages are kept raw on arrival and decoded after the run,
+so the observer costs the graph little. ``record`` also writes the run as a rosbag2 bag
+(``launch --record``).
+"""
+
+from dataclasses import dataclass, field
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+from typing import Callable, Dict, List, Optional, Tuple
+
+import numpy as np
+
+from tactile_arm.control.common import ENGAGED_MODES
+from tactile_arm.metrics.collision import collision_metrics, CollisionMetrics
+
+HOLD_PROFILE = 'hold_still.yaml'     # until the observer sees the whole graph
+PROFILES = {0.1: 'toward_fixture_0p1.yaml', 0.2: 'toward_fixture_0p2.yaml',
+            0.3: 'toward_fixture_0p3.yaml', 0.4: 'toward_fixture_0p4.yaml'}
+
+
+@dataclass(frozen=True)
+class GraphTrialConfig:
+    speed: float = 0.2                 # rad/s: one of PROFILES (the teleop profiles shipped)
+    link: str = 'soft'                 # soft TacLink (sensing on) or stiff (the tau-observer)
+    strategy: str = 'reactive'
+    real_time_factor: float = 0.5      # of the driver; the other nodes follow its /clock
+    sim_duration: float = 3.0          # s of sim time from the operator's first command
+    record: Optional[str] = None       # bag directory (launch --record)
+    record_compression: str = 'zstd'
+    startup_timeout: float = 90.0      # wall s until the operator's first command is seen
+    extra_sets: Tuple[str, ...] = ()   # more `--set node.param=value`
+
+    def __post_init__(self) -> None:
+        if self.speed not in PROFILES:
+            raise ValueError(f'speed {self.speed}: a teleop profile exists for '
+                             f'{", ".join(str(s) for s in PROFILES)} rad/s')
+        if self.link not in ('soft', 'stiff'):
+            raise ValueError(f'link {self.link!r}: soft or stiff')
+        if not (0.01 <= self.real_time_factor <= 10.0):
+            raise ValueError('real_time_factor must be in [0.01, 10]')
+        if not (self.sim_duration > 0.0 and math.isfinite(self.sim_duration)):
+            raise ValueError('sim_duration must be > 0')
+
+
+@dataclass
+class GraphTrial:
+    """What the graph published during one trial (sim time, s) and its metrics."""
+
+    config: GraphTrialConfig
+    t: np.ndarray                      # gauge sample times
+    gauge_force: np.ndarray            # N, |gauge wrench force|
+    commanded_velocity: np.ndarray     # rad/s, joint 1 qd_d, held at the gauge times
+    estimated_force: np.ndarray        # N, |/contact/wrench| held at the gauge times (NaN: none)
+    joint_t: np.ndarray
+    actual_velocity: np.ndarray        # rad/s, joint 1 from /joint_states
+    metrics: CollisionMetrics
+    metrics_release: Optional[CollisionMetrics]
+    counts: Dict[str, int] = field(default_factory=dict)
+    engaged: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))  # at the gauge times
+    modes: List[Tuple[float, str]] = field(default_factory=list)   # (sim t, controller mode)
+    launch_log: str = ''
+    wall_s: float = 0.0
+
+
+def _stamp_s(raw: bytes) -> float:
+    """The std_msgs/Header stamp of a CDR message whose first field is a header."""
+    return int.from_bytes(raw[4:8], 'little', signed=True) \
+        + 1e-9 * int.from_bytes(raw[8:12], 'little')
+
+
+def _held(t_samples: np.ndarray, t_values: np.ndarray, values: np.ndarray,
+          before: float) -> np.ndarray:
+    """Zero-order hold of (t_values, values) at t_samples; ``before`` ahead of the first."""
+    out = np.full(t_samples.shape, before, dtype=float)
+    if t_values.size:
+        idx = np.searchsorted(t_values, t_samples, side='right') - 1
+        ok = idx >= 0
+        out[ok] = values[idx[ok]]
+    return out
+
+
+def launch_command(cfg: GraphTrialConfig) -> List[str]:
+    cmd = [sys.executable, '-m', 'tactile_arm.cli.main', 'launch', 'ur5e_taclink',
+           'teleop:=true', f'profile:={HOLD_PROFILE}', f'link:={cfg.link}',
+           f'strategy:={cfg.strategy}', '--color', 'never',
+           '--set', f'arm_driver.real_time_factor={cfg.real_time_factor}']
+    if cfg.link == 'stiff':
+        cmd += ['sensing:=false', 'contact_source:=observer']
+    for item in cfg.extra_sets:
+        cmd += ['--set', item]
+    if cfg.record:
+        cmd += ['--record', cfg.record, '--record-compression', cfg.record_compression]
+    return cmd
+
+
+def _stop(proc: subprocess.Popen, timeout: float = 30.0) -> None:
+    for sig, grace in ((signal.SIGINT, timeout), (signal.SIGKILL, 5.0)):
+        if proc.poll() is not None:
+            return
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(grace)
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def _first_double(raw: bytes) -> float:
+    """data[0] of a CDR std_msgs/Float64MultiArray without dims (NaN if it has none)."""
+    import struct
+    # encapsulation (4) | layout.dim: uint32 count (0) | data_offset uint32 | data: uint32 n,
+    # then 8-aligned float64s (alignment counted from the end of the encapsulation header)
+    dims = int.from_bytes(raw[4:8], 'little')
+    if dims != 0 or len(raw) < 24:
+        from rclpy.serialization import deserialize_message
+        from std_msgs.msg import Float64MultiArray
+        msg = deserialize_message(raw, Float64MultiArray)
+        return float(msg.data[0]) if len(msg.data) else math.nan
+    n = int.from_bytes(raw[12:16], 'little')
+    return struct.unpack_from('<d', raw, 20)[0] if n else math.nan
+
+
+READY_MESSAGES = {'gauge': 50, 'command': 50, 'joints': 100, 'teleop': 50}
+
+
+def wait_until_ready(executor, node, raw: Dict[str, List[bytes]], proc: subprocess.Popen,
+                     log_path: Path, cfg: GraphTrialConfig) -> None:
+    """Until every stream the trial needs is flowing to this observer (the soft link: the
+    contact estimate too), so that nothing of the trial is missed; RuntimeError on timeout."""
+    need = dict(READY_MESSAGES)
+    if cfg.link == 'soft':
+        need['wrench'] = 20
+    deadline = time.monotonic() + cfg.startup_timeout
+    marks = {k: len(raw[k]) for k in need}
+    while True:
+        executor.spin_once(timeout_sec=0.05)
+        if proc.poll() is not None:
+            raise RuntimeError(f'the graph exited ({proc.returncode}) before the trial:\n'
+                               + log_path.read_text(errors='replace')[-3000:])
+        if all(len(raw[k]) - marks[k] >= n for k, n in need.items()):
+            return
+        if time.monotonic() > deadline:
+            short = {k: len(raw[k]) - marks[k] for k in need}
+            raise RuntimeError(f'the graph did not come up within {cfg.startup_timeout:.0f} s '
+                               f'(messages seen: {short}):\n'
+                               + log_path.read_text(errors='replace')[-3000:])
+
+
+def set_profile(executor, node, profile: str, timeout: float) -> None:
+    """The operator starts: teleop's ``profile_file`` set at run time (it starts at once)."""
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    client = node.create_client(SetParameters, '/teleop/set_parameters')
+    deadline = time.monotonic() + timeout
+    while not client.service_is_ready():
+        executor.spin_once(timeout_sec=0.05)
+        if time.monotonic() > deadline:
+            raise RuntimeError('teleop\'s parameter service did not appear')
+    request = SetParameters.Request(
+        parameters=[Parameter('profile_file', Parameter.Type.STRING, profile)
+                    .to_parameter_msg()])
+    future = client.call_async(request)
+    while not future.done():
+        executor.spin_once(timeout_sec=0.05)
+        if time.monotonic() > deadline:
+            raise RuntimeError('teleop did not answer the profile change')
+    result = future.result().results[0]
+    if not result.successful:
+        raise RuntimeError(f'teleop refused profile {profile}: {result.reason}')
+
+
+def run_graph_trial(cfg: GraphTrialConfig = GraphTrialConfig(),
+                    progress: Optional[Callable[[float], None]] = None) -> GraphTrial:
+    """Launch the graph, watch one trial, stop the graph; raises RuntimeError if the graph
+    does not come up or a node dies (the launch log is in the message)."""
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Bool, Float64MultiArray, String
+
+    from tactile_arm.cli.env import child_env, ensure_ament_prefix
+    from tactile_arm.ros.qos import COMMAND, LATCHED, STREAM
+
+    ensure_ament_prefix()
+    wall0 = time.monotonic()
+    log_path = Path(os.environ.get('TMPDIR', '/tmp')) / f'tactile_arm_graph_trial_{os.getpid()}.log'
+    log = open(log_path, 'wb')
+    proc = subprocess.Popen(launch_command(cfg), stdout=log, stderr=subprocess.STDOUT,
+                            env=child_env(), start_new_session=True, stdin=subprocess.DEVNULL)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('graph_trial_observer', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    raw: Dict[str, List[bytes]] = {k: [] for k in ('gauge', 'command', 'wrench', 'joints',
+                                                   'teleop')}
+    modes: List[Tuple[float, str]] = []
+    stops: List[bool] = []
+
+    def keep(key: str):
+        return lambda data: raw[key].append(data)
+
+    node.create_subscription(WrenchStamped, '/ground_truth/gauge_wrench', keep('gauge'),
+                             STREAM, raw=True)
+    node.create_subscription(JointState, '/admittance_controller/commanded_velocity',
+                             keep('command'), STREAM, raw=True)
+    node.create_subscription(WrenchStamped, '/contact/wrench', keep('wrench'), STREAM, raw=True)
+    node.create_subscription(JointState, '/joint_states', keep('joints'), STREAM, raw=True)
+    node.create_subscription(Float64MultiArray, '/teleop/joint_velocity', keep('teleop'),
+                             COMMAND, raw=True)
+    # the controller publishes ~/commanded_velocity, then ~/mode when the step changed it: a
+    # mode belongs to the stamp of the latest command seen
+    node.create_subscription(String, '/admittance_controller/mode', lambda m: modes.append(
+        (_stamp_s(raw['command'][-1]) if raw['command'] else -math.inf, m.data)), LATCHED)
+    node.create_subscription(Bool, '/arm_driver/protective_stop',
+                             lambda m: stops.append(bool(m.data)), LATCHED)
+    try:
+        wait_until_ready(executor, node, raw, proc, log_path, cfg)
+        set_profile(executor, node, PROFILES[cfg.speed], cfg.startup_timeout)
+        t_first = None          # sim time of the joint state when the operator began
+        deadline = time.monotonic() + cfg.startup_timeout
+        seen_teleop = len(raw['teleop'])
+        while True:
+            executor.spin_once(timeout_sec=0.02)
+            if proc.poll() is not None:
+                raise RuntimeError(f'the graph exited ({proc.returncode}) during the trial:\n'
+                                   + log_path.read_text(errors='replace')[-3000:])
+            if t_first is None:
+                moving = [r for r in raw['teleop'][seen_teleop:] if _first_double(r) != 0.0]
+                seen_teleop = len(raw['teleop'])
+                if moving:
+                    t_first = _stamp_s(raw['joints'][-1])
+                elif time.monotonic() > deadline:
+                    raise RuntimeError('the operator\'s profile did not start within '
+                                       f'{cfg.startup_timeout:.0f} s')
+                continue
+            t_now = _stamp_s(raw['joints'][-1])
+            if progress is not None:
+                progress(min(1.0, (t_now - t_first) / cfg.sim_duration))
+            if t_now - t_first >= cfg.sim_duration:
+                break
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        _stop(proc)
+        log.close()
+    launch_log = log_path.read_text(errors='replace')
+    log_path.unlink(missing_ok=True)
+
+    gauge = [deserialize_message(r, WrenchStamped) for r in raw['gauge']]
+    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in gauge])
+    force = np.array([math.hypot(m.wrench.force.x, m.wrench.force.y, m.wrench.force.z)
+                      for m in gauge])
+    order = np.argsort(t, kind='stable')
+    t, force = t[order], force[order]
+    keep_t = np.r_[True, np.diff(t) > 0.0]             # one sample per stamp
+    t, force = t[keep_t], force[keep_t]
+    commands = [deserialize_message(r, JointState) for r in raw['command']]
+    ct = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in commands])
+    cv = np.array([m.velocity[0] if len(m.velocity) else math.nan for m in commands])
+    o = np.argsort(ct, kind='stable')
+    commanded = _held(t, ct[o], cv[o], 0.0)
+    wrenches = [deserialize_message(r, WrenchStamped) for r in raw['wrench']]
+    wt = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in wrenches])
+    wf = np.array([math.hypot(m.wrench.force.x, m.wrench.force.y, m.wrench.force.z)
+                   for m in wrenches])
+    o = np.argsort(wt, kind='stable')
+    estimated = _held(t, wt[o], wf[o], math.nan)
+    joints = [deserialize_message(r, JointState) for r in raw['joints']]
+    jt = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in joints])
+    jv = np.array([m.velocity[0] for m in joints])
+    window = t >= t_first
+    t, force, commanded, estimated = t[window], force[window], commanded[window], \
+        estimated[window]
+    mode_t = np.array([m[0] for m in modes])
+    mode_engaged = np.array([m[1] in ENGAGED_MODES for m in modes], dtype=float)
+    engaged = _held(t, mode_t, mode_engaged, 0.0) > 0.5
+    metrics = collision_metrics(t, force, engaged=engaged)      # as the batch (engaged modes)
+    release = None
+    if cfg.link == 'soft':
+        from tactile_arm.experiments.collision import taclink_settings
+        s = taclink_settings()
+        release = collision_metrics(t, force, engaged=engaged,
+                                    recovery_threshold=max(0.05, s.alpha_f_N_per_m
+                                                           * s.contact_off_threshold_m))
+    counts = {k: len(v) for k, v in raw.items()}
+    counts['fail_safe_trips'] = launch_log.count('fail-safe: ')
+    counts['protective_stop'] = int(any(stops))
+    return GraphTrial(cfg, t, force, commanded, estimated, jt, jv, metrics, release, counts,
+                      engaged, modes, launch_log, time.monotonic() - wall0)
