@@ -1,117 +1,106 @@
-"""tactile-arm demo: the arm driver as its own process, a commanded motion, what to look at.
+"""tactile-arm demo: the collision demo of paper 001 through the node graph.
 
-The UR5e turns its base joint toward the force-gauge fixture, the soft TacLink meets it and
-deforms; the demo prints the joint states, the real-time factor from /diagnostics, the gauge
-force and the skin's deepest node displacement, then stops commanding (the driver holds zero
-velocity once the command is stale).
+``tactile-arm launch ur5e_taclink teleop:=true`` starts arm_driver, taclink_camera,
+force_estimator, admittance_controller and teleop as separate processes; once every stream is
+flowing the operator (teleop) drives joint 1 toward the force-gauge fixture at ``--speed``
+(0.2 rad/s, Sec. IV-B); the soft TacLink meets the gauge, the cameras see the markers move, the
+estimator reports f_c = alpha_f d_c (Eq. 5), the controller switches to the reactive admittance
+(Eqs. 3-6) and backs off. The demo prints the phases as they happen and then the paper's three
+metrics (reactive time, recovery time, peak impact force) from the gauge, beside Table I.
 """
 
 import math
-import os
-import signal
-import subprocess
 import sys
-import time
+
+from tactile_arm.ros.graph_trial import GraphTrialConfig, PROFILES, run_graph_trial
+
+
+def _bar(fraction: float, width: int = 30) -> str:
+    done = int(round(width * max(0.0, min(1.0, fraction))))
+    return '[' + '#' * done + '.' * (width - done) + f'] {100 * fraction:3.0f} %'
 
 
 def demo_main(args) -> int:
-    import numpy as np
-    import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import WrenchStamped
-    from sensor_msgs.msg import JointState, PointCloud2
-    from std_msgs.msg import Bool, Float64MultiArray
-
-    from tactile_arm.cli.run import executable_path
-    from tactile_arm.ros.conversions import read_point_cloud
-    from tactile_arm.ros.qos import COMMAND, LATCHED, STREAM
-
-    driver_cmd = [str(executable_path('arm_driver')), '--ros-args', '-p',
-                  'scenario:=ur5e_taclink', '-p', 'link:=soft']
-    print('$ ' + ' '.join(['tactile-arm run arm_driver'] + driver_cmd[1:]), flush=True)
-    driver = subprocess.Popen(driver_cmd, start_new_session=True)
-    rclpy.init()
-    node = rclpy.create_node('tactile_arm_demo')
-    latest = {}
-
-    def keep(key):
-        return lambda msg: latest.__setitem__(key, msg)
-
-    node.create_subscription(JointState, '/joint_states', keep('joints'), STREAM)
-    node.create_subscription(WrenchStamped, '/ground_truth/gauge_wrench', keep('gauge'), STREAM)
-    node.create_subscription(PointCloud2, '/sim/taclink/nodes', keep('nodes'), STREAM)
-    node.create_subscription(DiagnosticArray, '/diagnostics', keep('diag'), 10)
-    node.create_subscription(Bool, '/arm_driver/protective_stop', keep('stop'), LATCHED)
-    command = node.create_publisher(Float64MultiArray, '/joint_velocity_controller/commands',
-                                    COMMAND)
-    code = 0
+    from tactile_arm.experiments.sweeps import PAPER_TABLE1
     try:
-        deadline = time.monotonic() + 30.0
-        while 'joints' not in latest:
-            rclpy.spin_once(node, timeout_sec=0.05)
-            if driver.poll() is not None or time.monotonic() > deadline:
-                print('demo: the arm driver did not come up', file=sys.stderr)
-                return 1
-        print(f'driver up: joints {", ".join(latest["joints"].name)}\n'
-              f'commanding shoulder_pan_joint at {args.speed:.2f} rad/s toward the gauge for '
-              f'{args.duration:.1f} s (500 Hz commands), then stopping the command stream\n')
-        print(f'{"sim t [s]":>9} {"q1 [rad]":>9} {"qd1 [rad/s]":>11} {"gauge [N]":>9} '
-              f'{"skin d_c [mm]":>13} {"RTF":>6}  protective stop')
-        start = time.monotonic()
-        next_cmd = start
-        next_print = start
-        stop_at = start + args.duration
-        end = stop_at + 1.5
-        while time.monotonic() < end:
-            now = time.monotonic()
-            if now >= next_cmd and now < stop_at:
-                command.publish(Float64MultiArray(data=[args.speed, 0.0, 0.0, 0.0, 0.0, 0.0]))
-                next_cmd += 0.002
-            rclpy.spin_once(node, timeout_sec=0.001)
-            if now >= next_print:
-                next_print += 0.5
-                print(_row(latest, np, read_point_cloud), flush=True)
-            if driver.poll() is not None:
-                print('demo: the arm driver exited', file=sys.stderr)
-                return 1
-        print('\nWhat you saw: the base joint followed the command with the velocity loop\'s '
-              'lag; once the TacLink touched the gauge the skin nodes were pushed in '
-              '(d_c = max |d_i|, Eq. 1-2 of the TacLink paper) and the gauge force rose; '
-              'after the command stream stopped the driver held zero velocity. Next: '
-              '`tactile-arm launch ur5e_taclink`, `tactile-arm topic echo /joint_states`.')
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-        if driver.poll() is None:
-            os.killpg(driver.pid, signal.SIGINT)
-            try:
-                driver.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(driver.pid, signal.SIGKILL)
-                code = 1
-    return code
+        cfg = GraphTrialConfig(speed=args.speed, real_time_factor=args.real_time_factor,
+                               sim_duration=args.duration, record=args.record or None,
+                               strategy=args.strategy)
+    except ValueError as error:
+        print(f'tactile-arm demo: {error}', file=sys.stderr)
+        return 2
+    print('$ tactile-arm launch ur5e_taclink teleop:=true '
+          f'--set arm_driver.real_time_factor={cfg.real_time_factor}'
+          + (f' --record {cfg.record}' if cfg.record else ''), flush=True)
+    print(f'starting arm_driver, taclink_camera, force_estimator, admittance_controller and '
+          f'teleop; then joint 1 at {cfg.speed} rad/s toward the gauge for {cfg.sim_duration} s '
+          f'of sim time (the driver at {cfg.real_time_factor}x real time: the five processes '
+          'share this machine\'s cores, and every node runs in sim time)', flush=True)
+    last = [-1]
+
+    tty = sys.stdout.isatty()
+
+    def progress(fraction: float) -> None:
+        step = int(fraction * (20 if tty else 4))      # a log gets a line per quarter
+        if step != last[0]:
+            last[0] = step
+            end = '\n' if fraction >= 1.0 or not tty else '\r'
+            sys.stdout.write(f'  trial {_bar(fraction)}{end}')
+            sys.stdout.flush()
+
+    try:
+        trial = run_graph_trial(cfg, progress=progress)
+    except RuntimeError as error:
+        print(f'tactile-arm demo: {error}', file=sys.stderr)
+        return 1
+    m = trial.metrics
+    print('\ncontroller modes (sim time):')
+    for t, mode in trial.modes:
+        print(f'  t = {t:6.3f} s  {mode}')
+    if not m.collided:
+        print(f'no collision: {m.reason}', file=sys.stderr)
+        return 1
+    paper = PAPER_TABLE1.get(cfg.speed)
+    release = trial.metrics_release
+
+    def ms(value: float) -> str:
+        return f'{value * 1e3:7.1f} ms' if math.isfinite(value) else '    n/a   '
+
+    print(f'\ncollision at t = {m.onset_time:.3f} s (gauge force above 0.05 N)')
+    print(f'{"metric":34s} {"this run":>12s} {"paper, Table I":>18s}')
+    print(f'{"reactive time":34s} {ms(m.reactive_time):>12s} '
+          + (f'{paper[0][0]:7.1f} +- {paper[0][1]:.1f} ms' if paper else ''))
+    print(f'{"recovery time (gauge back to 0.05 N)":34s} {ms(m.recovery_time):>12s} '
+          + (f'{paper[1][0]:7.0f} +- {paper[1][1]:.0f} ms' if paper else ''))
+    if release is not None:
+        print(f'{"recovery time (to the release force)":34s} {ms(release.recovery_time):>12s}')
+    print(f'{"peak impact force":34s} {m.peak_impact_force:9.3f} N  '
+          + (f'{paper[2][0]:7.2f} +- {paper[2][1]:.2f} N' if paper else ''))
+    trips = trial.counts.get('fail_safe_trips', 0)
+    print(f'\n{trial.wall_s:.1f} s wall; fail-safe trips (estimate late while moving): {trips}'
+          + ('; the protective stop latched' if trial.counts.get('protective_stop') else ''))
+    if not m.recovered:
+        print('Recovery to 0.05 N: the arm came to rest with the skin still touching the gauge '
+              'below the TacLink\'s release depth (the dead zone, docs/control.md), so the '
+              'second recovery figure is the one to compare (docs/experiments.md).')
+    if cfg.record:
+        print(f'the run is in {cfg.record}: `tactile-arm bag info {cfg.record}`')
+    print('Next: `tactile-arm experiment table1` (the batch of all speeds), '
+          '`tactile-arm launch ur5e_taclink teleop:=true`, `tactile-arm topic echo '
+          '/contact/wrench`.')
+    return 0 if m.reacted else 1
 
 
-def _row(latest, np, read_point_cloud) -> str:
-    js = latest.get('joints')
-    gauge = latest.get('gauge')
-    nodes = latest.get('nodes')
-    depth = math.nan
-    if nodes is not None:
-        _, cols = read_point_cloud(nodes)
-        depth = float(np.linalg.norm(cols[:, 3:6], axis=1).max() * 1e3)
-    force = math.nan
-    if gauge is not None:
-        f = gauge.wrench.force
-        force = math.sqrt(f.x * f.x + f.y * f.y + f.z * f.z)
-    rtf = 'n/a'
-    diag = latest.get('diag')
-    if diag is not None:
-        for st in diag.status:
-            for kv in st.values:
-                if kv.key == 'real_time_factor':
-                    rtf = f'{float(kv.value):.3f}'
-    stop = latest.get('stop')
-    t = js.header.stamp.sec + js.header.stamp.nanosec * 1e-9
-    return (f'{t:9.3f} {js.position[0]:9.4f} {js.velocity[0]:11.4f} {force:9.3f} '
-            f'{depth:13.2f} {rtf:>6}  {"LATCHED" if stop is not None and stop.data else "clear"}')
+def add_parser(sub) -> None:
+    import argparse
+    p = sub.add_parser('demo', help='the collision demo: the graph drives the TacLink into the '
+                       'gauge and reacts',
+                       description=__doc__.split('\n\n')[1] if __doc__ else None,
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument('--speed', type=float, default=0.2, choices=sorted(PROFILES),
+                   help='rad/s of joint 1 toward the gauge (a shipped teleop profile)')
+    p.add_argument('--strategy', choices=('reactive', 'stop', 'none'), default='reactive')
+    p.add_argument('--duration', type=float, default=3.0, help='s of sim time of the trial')
+    p.add_argument('--real-time-factor', type=float, default=0.25,
+                   help='of the driver (the others follow its /clock)')
+    p.add_argument('--record', default='', metavar='DIR', help='also record the run (rosbag2)')

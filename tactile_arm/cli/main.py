@@ -123,11 +123,8 @@ def _add_bench(sub) -> None:
 
 
 def _add_demo(sub) -> None:
-    p = sub.add_parser('demo', help='the main demo',
-                       description='Start the arm driver as its own process, command a motion '
-                       'and print what happens (joint states, real-time factor, contact).')
-    p.add_argument('--duration', type=float, default=8.0)
-    p.add_argument('--speed', type=float, default=0.2, help='joint-1 speed toward the fixture')
+    from tactile_arm.cli.demo import add_parser
+    add_parser(sub)
 
 
 def _cli_modules():

@@ -12,7 +12,7 @@ node and turns what the graph published into the paper's metrics with the batch'
   it answers): the reaction starts where qd_d leaves the operator's pre-contact command;
 - the estimate the controller saw: ``/contact/wrench``; the arm: ``/joint_states``.
 
-The driver runs at ``real_time_factor`` (default 0.5): every node works in sim time, so a
+The driver runs at ``real_time_factor`` (default 0.25): every node works in sim time, so a
 slower driver gives the five processes on a 2-core machine the headroom the 1 kHz loop needs,
 without changing what is simulated. Messages are kept raw on arrival and decoded after the run,
 so the observer costs the graph little. ``record`` also writes the run as a rosbag2 bag
@@ -44,7 +44,7 @@ class GraphTrialConfig:
     speed: float = 0.2                 # rad/s: one of PROFILES (the teleop profiles shipped)
     link: str = 'soft'                 # soft TacLink (sensing on) or stiff (the tau-observer)
     strategy: str = 'reactive'
-    real_time_factor: float = 0.5      # of the driver; the other nodes follow its /clock
+    real_time_factor: float = 0.25     # of the driver; the other nodes follow its /clock
     sim_duration: float = 3.0          # s of sim time from the operator's first command
     record: Optional[str] = None       # bag directory (launch --record)
     record_compression: str = 'zstd'
@@ -235,8 +235,12 @@ def run_graph_trial(cfg: GraphTrialConfig = GraphTrialConfig(),
                              COMMAND, raw=True)
     # the controller publishes ~/commanded_velocity, then ~/mode when the step changed it: a
     # mode belongs to the stamp of the latest command seen
+    # a deeper queue than the latched publisher's: quick changes (hold, then reactive) all kept
+    from rclpy.qos import QoSProfile
+    mode_qos = QoSProfile(depth=100, reliability=LATCHED.reliability,
+                          durability=LATCHED.durability)
     node.create_subscription(String, '/admittance_controller/mode', lambda m: modes.append(
-        (_stamp_s(raw['command'][-1]) if raw['command'] else -math.inf, m.data)), LATCHED)
+        (_stamp_s(raw['command'][-1]) if raw['command'] else -math.inf, m.data)), mode_qos)
     node.create_subscription(Bool, '/arm_driver/protective_stop',
                              lambda m: stops.append(bool(m.data)), LATCHED)
     try:
