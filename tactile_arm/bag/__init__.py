@@ -8,8 +8,10 @@ A bag is what ``ros2 bag record -s mcap`` writes on Jazzy: a directory with ``me
   truncated or damaged files, with or without metadata.yaml.
 - :func:`reindex`: rebuild a complete bag after a crash.
 - :func:`export_csv`: one topic's numeric fields as CSV.
+- :func:`convert`: a subset of topics / a time window into a new bag (bytes and QoS kept).
 """
 
+from .convert import convert, ConvertResult
 from .errors import (BagError, CorruptFileError, MetadataError, NotABagError,
                      UnknownMessageTypeError)
 from .export import export_csv, flatten_message
@@ -22,7 +24,7 @@ from .reindex import reindex, ReindexResult
 from .writer import BagWriter
 
 __all__ = [
-    'BagError', 'BagInfo', 'BagMessage', 'BagMetadata', 'BagReader', 'BagWriter',
+    'BagError', 'BagInfo', 'ConvertResult', 'convert', 'BagMessage', 'BagMetadata', 'BagReader', 'BagWriter',
     'CorruptFileError', 'FileInformation', 'INFINITE', 'MessageDefinition', 'MetadataError',
     'NotABagError', 'QosDuration', 'QosProfile', 'ReindexResult', 'TopicInformation',
     'TopicMetadata', 'UnknownMessageTypeError', 'export_csv', 'flatten_message', 'format_info',

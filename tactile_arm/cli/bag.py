@@ -1,4 +1,4 @@
-"""tactile-arm bag record | play | info | export | reindex, and ``tactile-arm bench bag``.
+"""tactile-arm bag record | play | info | export | convert | reindex, and ``tactile-arm bench bag``.
 
 Bags are rosbag2 bags with MCAP storage (tactile_arm.bag); recording and playing are the
 nodes of tactile_arm.ros.bag_recorder and tactile_arm.ros.bag_player. Exit status: 0 when all
@@ -34,7 +34,7 @@ def register(subparsers) -> None:
         'cannot be honoured (info, export and play still do what they can), 2 for bad '
         'arguments.')
     sub = p.add_subparsers(dest='bag_cmd', required=True,
-                           metavar='{record,play,info,export,reindex}')
+                           metavar='{record,play,info,export,convert,reindex}')
     _add_record(sub)
     _add_play(sub)
     i = sub.add_parser('info', help='duration, start, end, count and type per topic',
@@ -48,6 +48,21 @@ def register(subparsers) -> None:
     e.add_argument('bag', help='bag directory or .mcap file')
     e.add_argument('--topic', required=True, help='topic to export, e.g. /joint_states')
     e.add_argument('--csv', required=True, metavar='FILE', help='CSV file to write')
+    c = sub.add_parser('convert', help='copy topics / a time window into a new bag',
+                       description='Copy the messages of a bag (or of some topics, over a '
+                       'window of its log time) into a new bag, byte for byte with their '
+                       'timestamps; types, type hashes and offered QoS are kept (as `ros2 bag '
+                       'convert` with a filter).')
+    c.add_argument('bag', help='bag directory or .mcap file')
+    c.add_argument('-o', '--output', required=True, metavar='DIR', help='the new bag')
+    c.add_argument('--topics', nargs='+', default=None, metavar='TOPIC',
+                   help='only these topics (default: all)')
+    c.add_argument('--exclude', default='', metavar='REGEX', help='leave out matching topics')
+    c.add_argument('--start', type=float, default=0.0, metavar='S',
+                   help='s after the first message')
+    c.add_argument('--duration', type=float, default=None, metavar='S',
+                   help='s of the window (default: to the end)')
+    c.add_argument('--compression', choices=('none', 'zstd', 'lz4'), default='zstd')
     r = sub.add_parser('reindex', help='make a bag complete again after a crash',
                        description='Rewrite the .mcap files left without summary by a crash '
                        '(SIGKILL, power loss) with every complete chunk, and write '
@@ -142,7 +157,7 @@ def register_bench(bsub) -> None:
 def main(args) -> int:
     from tactile_arm.bag import BagError
     handlers = {'record': record_main, 'play': play_main, 'info': info_main,
-                'export': export_main, 'reindex': reindex_main}
+                'export': export_main, 'convert': convert_main, 'reindex': reindex_main}
     try:
         return handlers[args.bag_cmd](args)
     except BagError as error:
@@ -295,6 +310,28 @@ def export_main(args) -> int:
     problems = [str(problem) for problem in reader.problems]
     _warn('export', problems)
     return 1 if problems else 0
+
+
+def convert_main(args) -> int:
+    import re
+    from tactile_arm.bag import convert
+    if Path(args.output).exists():
+        return _fail('convert', f'{args.output} already exists; give a new directory')
+    if args.exclude:
+        try:
+            re.compile(args.exclude)
+        except re.error as error:
+            return _fail('convert', f'--exclude {args.exclude!r}: {error}')
+    result = convert(args.bag, args.output, topics=args.topics, exclude=args.exclude or None,
+                     start_s=args.start, duration_s=args.duration,
+                     compression=args.compression)
+    print(f'wrote {result.messages} messages on {len(result.counts)} topics to {args.output} '
+          f'({_size_text(bag_size(Path(args.output)))})')
+    if result.skipped_problems:
+        _warn('convert', [f'{result.skipped_problems} problems in {args.bag}: damaged parts '
+                          'were not copied'])
+        return 1
+    return 0
 
 
 def reindex_main(args) -> int:

@@ -103,10 +103,10 @@ def _held(t_samples: np.ndarray, t_values: np.ndarray, values: np.ndarray,
 def launch_command(cfg: GraphTrialConfig) -> List[str]:
     cmd = [sys.executable, '-m', 'tactile_arm.cli.main', 'launch', 'ur5e_taclink',
            'teleop:=true', f'profile:={HOLD_PROFILE}', f'link:={cfg.link}',
-           f'strategy:={cfg.strategy}', '--color', 'never',
-           '--set', f'arm_driver.real_time_factor={cfg.real_time_factor}']
+           f'strategy:={cfg.strategy}']
     if cfg.link == 'stiff':
         cmd += ['sensing:=false', 'contact_source:=observer']
+    cmd += ['--color', 'never', '--set', f'arm_driver.real_time_factor={cfg.real_time_factor}']
     for item in cfg.extra_sets:
         cmd += ['--set', item]
     if cfg.record:
