@@ -6,7 +6,9 @@ estimator run over the ``ArmWorld`` sim at the nodes' rates (``WholeArmPipeline`
 writes the contact-point, force-magnitude and force-direction errors against the ground truth.
 
 The collision experiments of paper 001 (``table1``, ``damping-sweep``, ...) come from
-``tactile_arm/cli/experiment_collision.py``; another experiment is one more ``register_*``
+``tactile_arm/cli/experiment_collision.py``, ``whole-arm-collision`` (the collision controller on
+the whole 4-DOF arm with the taxel + torque force vector) from
+``tactile_arm/cli/experiment_whole_arm.py``; another experiment is one more ``register_*``
 function in ``SUBCOMMANDS``.
 """
 
@@ -55,8 +57,15 @@ def register_collision(esub) -> None:
     experiment_collision.add_to(esub)
 
 
+def register_whole_arm_collision(esub) -> None:
+    """Papers 000 + 001: the collision controller on the whole arm (``experiment_whole_arm``)."""
+    from tactile_arm.cli import experiment_whole_arm
+    experiment_whole_arm.add_to(esub)
+
+
 # One registrar per experiment (``tactile-arm experiment <name>``).
-SUBCOMMANDS: List[Callable] = [register_probe_trace, register_collision]
+SUBCOMMANDS: List[Callable] = [register_probe_trace, register_collision,
+                               register_whole_arm_collision]
 
 
 def register(subparsers) -> None:

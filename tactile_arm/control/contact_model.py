@@ -9,6 +9,10 @@ rest position, so the model is the arm with an undeformed skin.
 - :meth:`ArmKinematics.contact_jacobian` is J_c (3 x n): the translational Jacobian of the
   point x_c, taken as fixed to ``contact_body`` (default ``taclink``: the extended link, in both
   link variants), restricted to the arm joints (MuJoCo ``mj_jac``).
+- ``contact_body='auto'`` (a skin over several links, e.g. the whole-sensitive arm of paper
+  000): x_c is fixed to the arm body whose collision geoms are nearest to it (signed distance
+  to each geom's surface, at the current q), so one controller handles a contact on any link.
+  :meth:`ArmKinematics.contact_body_at` names the body chosen.
 - :meth:`ArmKinematics.external_torque` is Eq. 4, tau_c = J_c^T F_c, with F_c the force on the
   arm in the world frame (the frame of ``mj_jac``'s rows).
 - :meth:`ArmKinematics.dynamics` gives the tau-observer's M(q) (arm block, armature included)
@@ -17,7 +21,7 @@ rest position, so the model is the arm with an undeformed skin.
   The soft model's skin nodes are held at rest here, so their own motion is not in the model.
 """
 
-from typing import Sequence, Tuple
+from typing import Optional, Sequence, Tuple
 
 import mujoco
 import numpy as np
@@ -26,6 +30,34 @@ from tactile_arm.resources import model_path
 from tactile_arm.sim.world import SCENARIOS
 
 DEFAULT_CONTACT_BODY = 'taclink'
+AUTO_CONTACT_BODY = 'auto'      # the nearest arm body with collision geoms, per contact point
+
+
+def point_geom_distance(model: mujoco.MjModel, data: mujoco.MjData, geom: int,
+                        point: np.ndarray) -> float:
+    """Signed distance (m) from a world point to a geom's surface (< 0 inside).
+
+    Exact for spheres, capsules, cylinders and boxes; other shapes use their bounding sphere.
+    """
+    rot = data.geom_xmat[geom].reshape(3, 3)
+    p = rot.T @ (np.asarray(point, dtype=float) - data.geom_xpos[geom])
+    kind = int(model.geom_type[geom])
+    size = model.geom_size[geom]
+    if kind == int(mujoco.mjtGeom.mjGEOM_SPHERE):
+        return float(np.linalg.norm(p) - size[0])
+    if kind == int(mujoco.mjtGeom.mjGEOM_CAPSULE):
+        axial = min(max(p[2], -size[1]), size[1])
+        return float(np.linalg.norm(p - np.array([0.0, 0.0, axial])) - size[0])
+    if kind == int(mujoco.mjtGeom.mjGEOM_CYLINDER):
+        radial, axial = float(np.hypot(p[0], p[1])) - size[0], abs(p[2]) - size[1]
+        if radial <= 0.0 and axial <= 0.0:
+            return max(radial, axial)
+        return float(np.hypot(max(radial, 0.0), max(axial, 0.0)))
+    if kind == int(mujoco.mjtGeom.mjGEOM_BOX):
+        q = np.abs(p) - size[:3]
+        outside = float(np.linalg.norm(np.maximum(q, 0.0)))
+        return outside if outside > 0.0 else float(np.max(q))
+    return float(np.linalg.norm(p) - model.geom_rbound[geom])
 
 
 class ArmKinematics:
@@ -44,17 +76,25 @@ class ArmKinematics:
             ids.append(jid)
         self.qpos_adr = model.jnt_qposadr[ids].copy()
         self.dof_adr = model.jnt_dofadr[ids].copy()
-        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, contact_body)
-        if body < 0:
-            raise ValueError(f'contact_body {contact_body!r} is not a body of the model')
-        chain = set()
-        b = body
-        while b > 0:
-            chain.update(range(model.body_dofadr[b], model.body_dofadr[b] + model.body_dofnum[b]))
-            b = model.body_parentid[b]
-        if not chain & set(self.dof_adr.tolist()):
-            raise ValueError(f'contact_body {contact_body!r} is not moved by the arm joints')
         self.contact_body = contact_body
+        self._candidates: list = []      # (body id, its collision geom ids) for 'auto'
+        if contact_body == AUTO_CONTACT_BODY:
+            for b in range(1, model.nbody):
+                geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == b
+                         and (model.geom_contype[g] or model.geom_conaffinity[g])]
+                if geoms and self._moved_by_arm(b):
+                    self._candidates.append((b, geoms))
+            if not self._candidates:
+                raise ValueError('contact_body auto: no body with collision geoms is moved by '
+                                 'the arm joints')
+            body = self._candidates[0][0]
+        else:
+            body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, contact_body)
+            if body < 0:
+                raise ValueError(f'contact_body {contact_body!r} is not a body of the model '
+                                 f'(or {AUTO_CONTACT_BODY!r})')
+            if not self._moved_by_arm(body):
+                raise ValueError(f'contact_body {contact_body!r} is not moved by the arm joints')
         self.body_id = body
         self.damping = model.dof_damping[self.dof_adr].copy()
         self._jacp = np.zeros((3, model.nv))
@@ -64,6 +104,14 @@ class ArmKinematics:
         mujoco.mj_resetData(model, self.data)
         self._q = np.full(self.n, np.nan)
         self.set_joint_positions(self.data.qpos[self.qpos_adr])
+
+    def _moved_by_arm(self, body: int) -> bool:
+        m = self.model
+        chain = set()
+        while body > 0:
+            chain.update(range(m.body_dofadr[body], m.body_dofadr[body] + m.body_dofnum[body]))
+            body = m.body_parentid[body]
+        return bool(chain & set(self.dof_adr.tolist()))
 
     @classmethod
     def for_scenario(cls, scenario: str, link: str = 'soft',
@@ -93,16 +141,53 @@ class ArmKinematics:
         mujoco.mj_comPos(self.model, d)
         self._q = q.copy()
 
-    def point_position(self, local_point: Sequence[float]) -> np.ndarray:
-        """World position of a point given in ``contact_body``'s frame (at the current q)."""
-        rot = self.data.xmat[self.body_id].reshape(3, 3)
-        return self.data.xpos[self.body_id] + rot @ np.asarray(local_point, dtype=float)
+    def _body_id(self, body: Optional[str]) -> int:
+        if body is None:
+            return self.body_id
+        bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body)
+        if bid < 0:
+            raise ValueError(f'{body!r} is not a body of the model')
+        return bid
 
-    def contact_jacobian(self, q: Sequence[float], point: Sequence[float]) -> np.ndarray:
-        """J_c (3, n) at the world point x_c, fixed to ``contact_body``, for joint positions q."""
+    def point_position(self, local_point: Sequence[float], body: Optional[str] = None
+                       ) -> np.ndarray:
+        """World position of a point given in the frame of ``body`` (default: the
+        ``contact_body``; for 'auto' the first candidate), at the current q."""
+        bid = self._body_id(body)
+        rot = self.data.xmat[bid].reshape(3, 3)
+        return self.data.xpos[bid] + rot @ np.asarray(local_point, dtype=float)
+
+    def point_in_body(self, point: Sequence[float], body: Optional[str] = None) -> np.ndarray:
+        """A world point in the frame of ``body`` (the inverse of :meth:`point_position`)."""
+        bid = self._body_id(body)
+        rot = self.data.xmat[bid].reshape(3, 3)
+        return rot.T @ (np.asarray(point, dtype=float) - self.data.xpos[bid])
+
+    def _body_at(self, point: np.ndarray) -> int:
+        """The body x_c is fixed to (at the current q): ``contact_body``, or for 'auto' the
+        candidate whose nearest collision geom is closest to the point."""
+        if not self._candidates:
+            return self.body_id
+        best, best_d = self.body_id, np.inf
+        for body, geoms in self._candidates:
+            d = min(point_geom_distance(self.model, self.data, g, point) for g in geoms)
+            if d < best_d:
+                best, best_d = body, d
+        return best
+
+    def contact_body_at(self, q: Sequence[float], point: Sequence[float]) -> str:
+        """Name of the body the contact point x_c is taken as fixed to, for joint positions q."""
         self.set_joint_positions(q)
-        mujoco.mj_jac(self.model, self.data, self._jacp, None,
-                      np.asarray(point, dtype=float).reshape(3), self.body_id)
+        return self.model.body(self._body_at(np.asarray(point, dtype=float).reshape(3))).name
+
+    def contact_jacobian(self, q: Sequence[float], point: Sequence[float],
+                         body: Optional[str] = None) -> np.ndarray:
+        """J_c (3, n) at the world point x_c, fixed to ``contact_body`` (for 'auto': the
+        nearest arm body; ``body`` names one explicitly), for joint positions q."""
+        self.set_joint_positions(q)
+        point = np.asarray(point, dtype=float).reshape(3)
+        bid = self._body_id(body) if body is not None else self._body_at(point)
+        mujoco.mj_jac(self.model, self.data, self._jacp, None, point, bid)
         return self._jacp[:, self.dof_adr].copy()
 
     def external_torque(self, q: Sequence[float], force: Sequence[float],

@@ -29,8 +29,9 @@ ADMITTANCE_CONTROLLER_PARAMS = (
               choices=tuple(sorted(SCENARIOS)), read_only=True),
     ParamSpec('link', 'soft', 'Extended link of ur5e_taclink: soft TacLink or the stiff pipe',
               choices=('soft', 'stiff'), read_only=True),
-    ParamSpec('contact_body', 'taclink', 'Body of the MJCF the contact point is fixed to (J_c)',
-              read_only=True),
+    ParamSpec('contact_body', 'taclink',
+              'Body of the MJCF the contact point is fixed to (J_c); auto: the arm body nearest '
+              'to the contact point (a skin on several links, whole_arm_4dof)', read_only=True),
     ParamSpec('strategy', 'reactive',
               'reactive: admittance (Eqs. 3-6); stop: halt on contact; none: pass-through',
               choices=STRATEGY_NAMES),

@@ -388,7 +388,8 @@ def generated_models() -> dict:
     return {
         'ur5e_taclink': ur5e_model('soft'),
         'ur5e_stifflink': ur5e_model('stiff'),
-        'whole_arm_4dof': whole_arm_model(),
+        'whole_arm_4dof': whole_arm_model('probe'),
+        'whole_arm_4dof_obstacle': whole_arm_model('obstacle'),
     }
 
 

@@ -30,6 +30,7 @@ class ScenarioSpec:
     skin_node_prefix: str = ''             # TacLink nodes: bodies/joints node0..node{N-1}
     skin_frame_body: str = ''              # frame of the TacLink node positions
     probe_joints: Tuple[str, ...] = ()     # probe position servos (x, y, z)
+    obstacle_body: str = ''                # a fixed obstacle (mocap body) placed per experiment
     servo_torque_limit: Tuple[float, ...] = field(default=())
 
 
@@ -57,6 +58,20 @@ SCENARIOS: Dict[str, ScenarioSpec] = {
         arm_bodies_root='shoulder',
         patches=('upper_arm', 'forearm'),
         probe_joints=('probe_x', 'probe_y', 'probe_z'),
+        servo_torque_limit=(12.5, 10.5, 4.5, 4.5),
+    ),
+    # The same arm (one generator) without the probe, with a padded post fixed in the world
+    # (whole-arm collision experiment); the post is its force gauge: gauge_force() = its load.
+    'whole_arm_4dof_obstacle': ScenarioSpec(
+        name='whole_arm_4dof_obstacle',
+        models={'soft': 'whole_arm_4dof_obstacle'},
+        joints=('shoulder_pitch', 'shoulder_roll', 'upper_arm_yaw', 'elbow'),
+        max_velocity=(1.5,) * 4,
+        max_acceleration=(10.0,) * 4,
+        arm_bodies_root='shoulder',
+        gauge_geoms=('obstacle_pad', 'obstacle_post'),
+        patches=('upper_arm', 'forearm'),
+        obstacle_body='obstacle',
         servo_torque_limit=(12.5, 10.5, 4.5, 4.5),
     ),
 }
@@ -173,6 +188,12 @@ class ArmWorld:
                                     dtype=int)
         if spec.probe_joints:
             self.probe_origin = m.body('probe').pos.copy()
+        self._obstacle_mocap = -1
+        self._obstacle_position: Optional[np.ndarray] = None
+        if spec.obstacle_body:
+            self._obstacle_mocap = int(m.body_mocapid[m.body(spec.obstacle_body).id])
+            if self._obstacle_mocap < 0:
+                raise ValueError(f'obstacle body {spec.obstacle_body!r} is not a mocap body')
         self._init_skin()
         self._init_patches()
         self.reset()
@@ -221,6 +242,9 @@ class ArmWorld:
         self.velocity_loop.reset()
         self.protective_stop.reset()
         self._probe_target = np.zeros(len(self._probe_act))
+        if self._obstacle_position is not None:    # a placement survives a reset
+            self.data.mocap_pos[self._obstacle_mocap] = self._obstacle_position
+            mujoco.mj_forward(self.model, self.data)
         self._contacts: Optional[List[Contact]] = None
         self._contact_arrays = None
 
@@ -238,6 +262,25 @@ class ArmWorld:
         if not len(self._probe_act):
             raise ValueError(f'scenario {self.spec.name!r} has no probe')
         self._probe_target = np.asarray(position_world, dtype=float) - self.probe_origin
+
+    def set_obstacle_position(self, position_world: Sequence[float]) -> None:
+        """Place the scenario's fixed obstacle (experiment set-up; it does not move in a run)."""
+        if self._obstacle_mocap < 0:
+            raise ValueError(f'scenario {self.spec.name!r} has no obstacle')
+        pos = np.asarray(position_world, dtype=float).reshape(-1)
+        if pos.size != 3 or not np.all(np.isfinite(pos)):
+            raise ValueError(f'obstacle position must be 3 finite numbers, got {position_world}')
+        self._obstacle_position = pos.copy()
+        self.data.mocap_pos[self._obstacle_mocap] = pos
+        mujoco.mj_forward(self.model, self.data)
+        self._contacts = None
+        self._contact_arrays = None
+
+    def obstacle_position(self) -> np.ndarray:
+        """World position of the obstacle body's origin."""
+        if self._obstacle_mocap < 0:
+            raise ValueError(f'scenario {self.spec.name!r} has no obstacle')
+        return self.data.mocap_pos[self._obstacle_mocap].copy()
 
     def step(self) -> None:
         """One physics step: velocity loop -> servo references -> MuJoCo -> protective stop."""
