@@ -35,7 +35,7 @@ def add_to(experiment_subparsers) -> None:
                    help='also run the reactive strategy fed the skin\'s normal force alone '
                    '(no torque sensors), for comparison')
     p.add_argument('--trials', type=int, default=5, help='trials per condition (seeds)')
-    p.add_argument('--duration', type=float, default=1.2, help='sim seconds per trial')
+    p.add_argument('--duration', type=float, default=1.5, help='sim seconds per trial')
     p.add_argument('--workers', type=int, default=2, help='parallel worker processes')
     p.add_argument('--controller-config', default='', metavar='FILE',
                    help='admittance_controller params file (default: the shipped '

@@ -109,7 +109,7 @@ class WholeArmTrialConfig:
     force_input: str = 'vector'          # vector | normal (FORCE_INPUTS)
     speed: float = 0.2                   # rad/s of the driven joint toward the post
     seed: int = 0                        # skin and torque noise, start jitter
-    duration: float = 1.2                # s of sim time
+    duration: float = 1.5                # s of sim time
     approach_rad: float = 0.02           # driven-joint travel to the first touch
     settle_s: float = 0.05               # the operator starts after this (sensing running)
     control_rate_hz: float = 500.0
@@ -597,10 +597,13 @@ def plot_bars(rows: Sequence[Mapping[str, Any]], path: Path) -> Path:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    fig, (ax_p, ax_d) = plt.subplots(2, 1, figsize=(11, 7))
+    fig, (ax_p, ax_d) = plt.subplots(2, 1, figsize=(12, 8.5))
     colours = {'reactive': 'tab:blue', 'stop': 'tab:orange', 'none': 'tab:red'}
-    labels = [f'{r["link"]}\n{r["strategy"]}' + (' (n)' if r['force_input'] == 'normal' else '')
-              + f'\n{r["speed_rad_s"]}' for r in rows]
+    def label(r):
+        return (f'{r["link"]} {r["strategy"]}' + (' (normal)' if r['force_input'] == 'normal'
+                                                   else '') + f' {r["speed_rad_s"]}')
+
+    labels = [label(r) for r in rows]
     means = [r['peak_force_N']['mean'] or 0.0 for r in rows]
     stds = [r['peak_force_N']['std'] or 0.0 for r in rows]
     bars = ax_p.bar(range(len(rows)), means, yerr=stds,
@@ -608,7 +611,7 @@ def plot_bars(rows: Sequence[Mapping[str, Any]], path: Path) -> Path:
     for bar, r in zip(bars, rows):
         if r['protective_stop']:
             bar.set_hatch('//')
-    ax_p.set_xticks(range(len(rows)), labels, fontsize=6)
+    ax_p.set_xticks(range(len(rows)), labels, fontsize=7, rotation=90)
     ax_p.set_yscale('log')
     ax_p.set_ylabel('peak contact force (N)\nhatched: protective stop')
     reactive = [r for r in rows if r['strategy'] == 'reactive']
@@ -622,8 +625,7 @@ def plot_bars(rows: Sequence[Mapping[str, Any]], path: Path) -> Path:
               'k_', ms=20, mew=2, label='kinematic bound')
     ax_d.plot(x, [_or_nan(r['driven_joint_reversal_error_deg']['mean']) for r in reactive],
               'rx', ms=8, label='driven joint reversed alone')
-    ax_d.set_xticks(x, [f'{r["link"]}' + (' (n)' if r['force_input'] == 'normal' else '')
-                        + f'\n{r["speed_rad_s"]}' for r in reactive], fontsize=7)
+    ax_d.set_xticks(x, [label(r) for r in reactive], fontsize=7, rotation=90)
     ax_d.set_ylabel('direction error (deg)')
     ax_d.legend(fontsize=7)
     fig.tight_layout()
