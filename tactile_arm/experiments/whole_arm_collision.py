@@ -451,6 +451,8 @@ def condition_row(cond: WholeArmCondition, results: Sequence[WholeArmTrialResult
         'trials': len(results),
         'protective_stop': bool(any(r.protective_stop for r in results)),
         'protective_stop_trials': int(sum(r.protective_stop for r in results)),
+        'protective_stop_reasons': sorted({r.protective_stop_reason.split(' at t=')[0]
+                                           for r in results if r.protective_stop}),
         'reactive_time_ms': _stat([m.reactive_time for m in ms], 1e3),
         'recovery_time_ms': _stat([m.recovery_time for m in ms], 1e3),
         'peak_force_N': _stat([m.peak_impact_force for m in ms]),
