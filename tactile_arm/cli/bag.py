@@ -140,8 +140,9 @@ def register_bench(bsub) -> None:
                    help='ROS_DOMAIN_ID for the run (default: a random one in 101..200)')
     b.add_argument('--queue-depth', type=int, default=1000, metavar='N',
                    help='the recorder\'s --queue-depth (default 1000)')
-    b.add_argument('--publisher-depth', type=int, default=100, metavar='N',
-                   help='the publishers\' queue depth (default 100, the STREAM profile\'s)')
+    b.add_argument('--publisher-depth', type=int, default=0, metavar='N',
+                   help='one queue depth for the publishers (default 0: the graph\'s, one '
+                   'second of each stream: 1000 at 1 kHz, 100 for the images)')
     b.add_argument('--stall-recorder', type=float, default=0.0, metavar='MS',
                    help='stop the recorder process (SIGSTOP) for MS milliseconds every 5 s, '
                    'to see what a descheduled recorder costs (default 0: never)')
@@ -401,7 +402,8 @@ def _bench_run(compression: str, duration: float, work: Path, env: Dict[str, str
         stdin=subprocess.DEVNULL)
     publisher = subprocess.Popen(
         [sys.executable, '-m', 'tactile_arm.ros.bench_publisher', '--duration', str(duration),
-         '--json', str(counts_file), '--wait', '60', '--depth', str(publisher_depth)],
+         '--json', str(counts_file), '--wait', '60']
+        + (['--depth', str(publisher_depth)] if publisher_depth > 0 else []),
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, start_new_session=True,
         stdin=subprocess.DEVNULL, text=True)
     marks: Dict[str, tuple] = {}

@@ -40,13 +40,14 @@ from tactile_arm.ros import diagnostics as diag
 from tactile_arm.ros.conversions import from_time, to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.qos import COMMAND, LATCHED, STREAM
+from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, STREAM
 
 COMMAND_TOPIC = '/joint_velocity_controller/commands'
 WARN_THROTTLE_S = 1.0
 HOLD_LOG_THROTTLE_S = 10.0
 ENGAGED = ('reactive', 'stopped')
 CONTACT_FRAMES = ('', 'world')
+JOINT_STATE_RATE_HZ = 1000.0      # the driver's default /joint_states rate
 
 
 class AdmittanceController(Node):
@@ -69,9 +70,13 @@ class AdmittanceController(Node):
         self._mode = ''
         self._engaged_since = float('nan')
 
-        self.command_pub = self.create_publisher(Float64MultiArray, COMMAND_TOPIC, COMMAND)
+        # one second of history at the nominal command rate, for a recorder (qos.for_rate)
+        command_rate = JOINT_STATE_RATE_HZ / p['joint_states_per_command']
+        self.command_pub = self.create_publisher(Float64MultiArray, COMMAND_TOPIC,
+                                                 for_rate(COMMAND, command_rate))
         self.mode_pub = self.create_publisher(String, '~/mode', LATCHED)
-        self.commanded_pub = self.create_publisher(JointState, '~/commanded_velocity', STREAM)
+        self.commanded_pub = self.create_publisher(JointState, '~/commanded_velocity',
+                                                   for_rate(STREAM, command_rate))
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.joint_state_sub = self.create_subscription(
             JointState, '/joint_states', self.joint_states_callback, STREAM)

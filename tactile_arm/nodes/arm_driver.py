@@ -30,7 +30,7 @@ from tactile_arm.ros import diagnostics as diag
 from tactile_arm.ros.conversions import joint_state, point_cloud, to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.qos import COMMAND, LATCHED, STREAM
+from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, STREAM
 from tactile_arm.sim.driver_config import ARM_DRIVER_PARAMS, world_config
 from tactile_arm.sim.velocity_loop import ProtectiveStopConfig
 from tactile_arm.sim.world import ArmWorld
@@ -75,20 +75,22 @@ class ArmDriver(Node):
         self.nodes_every = max(1, round(rate / self.params['skin_nodes_rate_hz']))
         self.steps = 0
 
-        self.clock_pub = self.create_publisher(Clock, '/clock', STREAM)
-        self.joint_state_pub = self.create_publisher(JointState, '/joint_states', STREAM)
+        step_qos = for_rate(STREAM, rate)                          # every physics step
+        sensor_qos = for_rate(STREAM, rate / self.sensor_every)
+        self.clock_pub = self.create_publisher(Clock, '/clock', step_qos)
+        self.joint_state_pub = self.create_publisher(JointState, '/joint_states', step_qos)
         self.gauge_pub = self.create_publisher(WrenchStamped, '/ground_truth/gauge_wrench',
-                                               STREAM)
+                                               sensor_qos)
         self.contact_wrench_pub = self.create_publisher(
-            WrenchStamped, '/ground_truth/contact_wrench', STREAM)
+            WrenchStamped, '/ground_truth/contact_wrench', sensor_qos)
         self.contact_point_pub = self.create_publisher(
-            PointStamped, '/ground_truth/contact_point', STREAM)
-        self.patch_pubs = {p: self.create_publisher(PointCloud2, f'/sim/skin/{p}/contacts', STREAM)
-                           for p in spec.patches}
+            PointStamped, '/ground_truth/contact_point', sensor_qos)
+        self.patch_pubs = {p: self.create_publisher(PointCloud2, f'/sim/skin/{p}/contacts',
+                                                    sensor_qos) for p in spec.patches}
         self.nodes_pub = (self.create_publisher(PointCloud2, '/sim/taclink/nodes', STREAM)
                           if len(self.world.skin_body_ids) else None)
         self.probe_pub = (self.create_publisher(PointStamped, '/ground_truth/probe_position',
-                                                STREAM) if spec.probe_joints else None)
+                                                sensor_qos) if spec.probe_joints else None)
         self.stop_pub = self.create_publisher(Bool, '~/protective_stop', LATCHED)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
 

@@ -36,7 +36,7 @@ from tactile_arm.ros import diagnostics as diag
 from tactile_arm.ros.conversions import to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.qos import COMMAND, LATCHED, STREAM
+from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, STREAM
 
 KEY_POLL_S = 0.02
 LOG_STATUS_PERIOD_S = 1.0
@@ -102,7 +102,7 @@ class Teleop(Node):
         self.tty_out = sys.stdout.isatty()
 
         self.command_pub = self.create_publisher(Float64MultiArray, '/teleop/joint_velocity',
-                                                 COMMAND)
+                                                 for_rate(COMMAND, p['rate_hz']))
         self.wrench_sub = self.create_subscription(
             WrenchStamped, '/contact/wrench', self.contact_wrench_callback, STREAM)
         self.mode_sub = self.create_subscription(

@@ -22,7 +22,7 @@ from tactile_arm.ros import diagnostics as diag
 from tactile_arm.ros.conversions import JointIndex
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.qos import STREAM
+from tactile_arm.ros.qos import for_rate, STREAM
 from tactile_arm.torque.node_config import calibration_path, sensor_array, TORQUE_SENSORS_PARAMS
 from tactile_arm.torque.vector_reader import VectorReader
 
@@ -43,7 +43,9 @@ class TorqueSensors(Node):
         self.saturated = np.zeros(len(self.joints), dtype=np.int64)
         self.saturated_now = np.zeros(len(self.joints), dtype=bool)
         self._index = JointIndex(self.joints)
-        self.torque_pub = self.create_publisher(JointState, '/joint_torques', STREAM)
+        # one output per joint state: one second of history at the driver's 1 kHz (for_rate)
+        self.torque_pub = self.create_publisher(JointState, '/joint_torques',
+                                                for_rate(STREAM, 1000.0))
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.joint_state_sub = self.create_subscription(
             JointState, '/joint_states', self.joint_states_callback, STREAM)

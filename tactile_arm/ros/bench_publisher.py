@@ -4,8 +4,9 @@
 sensor_msgs/JointState on /joint_states (position, velocity, effort) and /joint_torques (effort)
 and two 100 Hz 320x240 mono8 sensor_msgs/Image streams (/taclink/cam0/image_raw,
 /taclink/cam1/image_raw: bright markers on a dark barrel, moving a little, with sensor noise,
-so that compression sees a realistic image) with the STREAM QoS of the graph (``--depth``
-changes its queue depth). It waits until
+so that compression sees a realistic image) with the publisher QoS of the graph: STREAM with
+one second of history at each stream's rate (``qos.for_rate``: 1000 for the joint streams, 100
+for the images; ``--depth`` sets one depth for all instead). It waits until
 every topic has a subscriber, prints ``START``, publishes on a 1 ms schedule (late ticks are
 published at once, up to MAX_CATCH_UP_TICKS of them; beyond that they are dropped as the arm
 driver drops steps), prints ``END`` and writes the counts of what it published per topic.
@@ -25,7 +26,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image, JointState
 
 from tactile_arm.ros.conversions import to_time
-from tactile_arm.ros.qos import STREAM
+from tactile_arm.ros.qos import for_rate, STREAM
 
 JOINTS = ('shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint', 'wrist_1_joint',
           'wrist_2_joint', 'wrist_3_joint')
@@ -59,13 +60,18 @@ def marker_frames(count: int, seed: int) -> List[bytes]:
 class BenchPublisher:
     """The publishers and the messages; ``tick(k)`` publishes what is due at tick k."""
 
-    def __init__(self, node, depth: int = STREAM.depth) -> None:
+    def __init__(self, node, depth: Optional[int] = None) -> None:
         self.node = node
-        qos = QoSProfile(history=STREAM.history, depth=depth, reliability=STREAM.reliability,
-                         durability=STREAM.durability)
-        self.joint_pub = node.create_publisher(JointState, '/joint_states', qos)
-        self.torque_pub = node.create_publisher(JointState, '/joint_torques', qos)
-        self.image_pubs = [node.create_publisher(Image, f'/taclink/cam{i}/image_raw', qos)
+        if depth is None:                                       # the graph's publishers
+            joint_qos = for_rate(STREAM, 1000.0 / JOINT_PERIOD_TICKS)
+            image_qos = for_rate(STREAM, 1000.0 / IMAGE_PERIOD_TICKS)
+        else:
+            joint_qos = image_qos = QoSProfile(history=STREAM.history, depth=depth,
+                                               reliability=STREAM.reliability,
+                                               durability=STREAM.durability)
+        self.joint_pub = node.create_publisher(JointState, '/joint_states', joint_qos)
+        self.torque_pub = node.create_publisher(JointState, '/joint_torques', joint_qos)
+        self.image_pubs = [node.create_publisher(Image, f'/taclink/cam{i}/image_raw', image_qos)
                            for i in range(2)]
         self.frames = [marker_frames(FRAMES, seed) for seed in range(2)]
         self.counts: Dict[str, int] = {p.topic_name: 0 for p in self.publishers}
@@ -114,7 +120,7 @@ class BenchPublisher:
                 self._publish(publisher, image)
 
 
-def run(duration: float, wait: float, json_path: str, depth: int = STREAM.depth) -> int:
+def run(duration: float, wait: float, json_path: str, depth: Optional[int] = None) -> int:
     rclpy.init()
     node = rclpy.create_node('bench_publisher', start_parameter_services=False)
     bench = BenchPublisher(node, depth)
@@ -166,8 +172,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--wait', type=float, default=60.0,
                         help='at most this long to wait for subscribers (s)')
     parser.add_argument('--json', required=True, help='where to write the counts')
-    parser.add_argument('--depth', type=int, default=STREAM.depth,
-                        help='publisher queue depth (default: the STREAM profile\'s)')
+    parser.add_argument('--depth', type=int, default=None,
+                        help='one publisher queue depth for all (default: the graph\'s, one '
+                        'second of each stream)')
     args = parser.parse_args(argv)
     return run(args.duration, args.wait, args.json, args.depth)
 

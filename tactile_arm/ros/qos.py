@@ -1,5 +1,7 @@
 """QoS profiles of the topic contract (docs/architecture.md, "QoS")."""
 
+import math
+
 from rclpy.qos import (
     DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
@@ -15,3 +17,18 @@ COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+# A publisher keeps this much of its own stream (``for_rate``): a reliable subscriber that stalls
+# up to a second (a recorder frozen by the VM, a slow disk) is then sent what it missed, so
+# `bag record` loses nothing (`tactile-arm bench bag --stall-recorder 300`: 0 lost of 60 000 at
+# 1 kHz with 300 ms freezes every 5 s; with the 100-deep history of STREAM, 2 185 lost).
+# Subscribers keep their own depth, so a slow controller still sees only its latest inputs.
+PUBLISHER_HISTORY_S = 1.0
+
+
+def for_rate(profile: QoSProfile, rate_hz: float) -> QoSProfile:
+    """``profile`` for a publisher at ``rate_hz``: its depth raised to PUBLISHER_HISTORY_S of
+    messages (never lowered)."""
+    depth = max(profile.depth, int(math.ceil(rate_hz * PUBLISHER_HISTORY_S)))
+    return QoSProfile(history=profile.history, depth=depth, reliability=profile.reliability,
+                      durability=profile.durability)
