@@ -23,7 +23,7 @@ from typing import Dict, List
 
 COMMAND = 'bag'
 BENCH_TOPICS = ('/joint_states', '/joint_torques', '/taclink/cam0/image_raw',
-                '/taclink/cam1/image_raw')
+                '/taclink/cam1/image_raw')     # and bench_publisher.GRAPH_TOPICS
 
 
 def register(subparsers) -> None:
@@ -143,6 +143,9 @@ def register_bench(bsub) -> None:
     b.add_argument('--publisher-depth', type=int, default=0, metavar='N',
                    help='one queue depth for the publishers (default 0: the graph\'s, one '
                    'second of each stream: 1000 at 1 kHz, 100 for the images)')
+    b.add_argument('--no-graph-topics', action='store_true',
+                   help='only the 1 kHz joint streams and the two cameras (default: also every '
+                   'other topic of the ur5e_taclink graph at its rate)')
     b.add_argument('--stall-recorder', type=float, default=0.0, metavar='MS',
                    help='stop the recorder process (SIGSTOP) for MS milliseconds every 5 s, '
                    'to see what a descheduled recorder costs (default 0: never)')
@@ -389,21 +392,25 @@ def _recorder_backlog(log: Path) -> int:
 
 
 def _bench_run(compression: str, duration: float, work: Path, env: Dict[str, str],
-               recorder_args: List[str], publisher_depth: int, stall_ms: float = 0.0) -> dict:
+               recorder_args: List[str], publisher_depth: int, stall_ms: float = 0.0,
+               graph_topics: bool = True) -> dict:
     """One recording: publisher and recorder as processes; the figures of the run."""
     from tactile_arm.bag import read_metadata
+    from tactile_arm.ros.bench_publisher import GRAPH_TOPICS
+    topics = BENCH_TOPICS + (GRAPH_TOPICS if graph_topics else ())
     bag = work / f'bench_{compression}'
     counts_file = work / f'published_{compression}.json'
     recorder_log = open(work / f'recorder_{compression}.log', 'wb')
     recorder = subprocess.Popen(
         [str(Path(sys.prefix) / 'bin' / 'tactile-arm'), 'bag', 'record', '-o', str(bag),
-         '--compression', compression, *recorder_args, *BENCH_TOPICS],
+         '--compression', compression, *recorder_args, *topics],
         stdout=recorder_log, stderr=subprocess.STDOUT, env=env, start_new_session=True,
         stdin=subprocess.DEVNULL)
     publisher = subprocess.Popen(
         [sys.executable, '-m', 'tactile_arm.ros.bench_publisher', '--duration', str(duration),
          '--json', str(counts_file), '--wait', '60']
-        + (['--depth', str(publisher_depth)] if publisher_depth > 0 else []),
+        + (['--depth', str(publisher_depth)] if publisher_depth > 0 else [])
+        + ([] if graph_topics else ['--no-graph-topics']),
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, start_new_session=True,
         stdin=subprocess.DEVNULL, text=True)
     marks: Dict[str, tuple] = {}
@@ -460,7 +467,7 @@ def _bench_run(compression: str, duration: float, work: Path, env: Dict[str, str
         'topics': {topic: {'published': published['counts'][topic],
                            'recorded': recorded.get(topic, 0),
                            'lost': published['counts'][topic] - recorded.get(topic, 0)}
-                   for topic in BENCH_TOPICS},
+                   for topic in topics},
         'recorder_cpu_percent': 100.0 * (cpu1 - cpu0) / (t1 - t0),
         'recorder_max_backlog': backlog,
         'machine_busy_percent': 100.0 * (busy1 - busy0) / (t1 - t0) / (os.cpu_count() or 1),
@@ -488,7 +495,8 @@ def bench_bag(args) -> int:
         try:
             figures = _bench_run(compression, args.duration, work, env,
                                  ['--queue-depth', str(args.queue_depth)],
-                                 args.publisher_depth, args.stall_recorder)
+                                 args.publisher_depth, args.stall_recorder,
+                                 not args.no_graph_topics)
         finally:
             if not args.keep:
                 shutil.rmtree(work, ignore_errors=True)
@@ -504,7 +512,7 @@ def bench_bag(args) -> int:
               + (f'; recorder stopped {figures["recorder_stalls"]} x {args.stall_recorder:g} ms'
                  if args.stall_recorder else ''), flush=True)
         for topic, counts in figures['topics'].items():
-            print(f'  {topic:28s} published {counts["published"]:8d}  recorded '
+            print(f'  {topic:42s} published {counts["published"]:8d}  recorded '
                   f'{counts["recorded"]:8d}  lost {counts["lost"]:d}', flush=True)
     if args.json:
         with open(args.json, 'w') as stream:
