@@ -1,27 +1,57 @@
 """One collision trial of paper 001 (Sec. IV-B/C) as a batch run over the algorithm modules.
 
 The same modules as the node graph, called in-process (no DDS), so sweeps run faster than real
-time: ArmWorld (MuJoCo, the UR-like velocity loop, the gauge) -> every camera period the
-TacLink renderer and estimator on the skin node positions (soft link) or, on the stiff link, the
-tau-observer on the measured joint torques -> the collision strategy (reactive admittance Eqs.
-3-6, control stop, none) at the control rate -> the velocity command.
+time, in the graph's order and at its rates:
+
+- ``arm_driver``: ``ArmWorld`` (MuJoCo at 1 kHz, the UR-like velocity loop, the gauge, the
+  protective stop);
+- ``taclink_camera`` + ``force_estimator`` (soft link): every camera period the TacLink
+  renderer (the camera node's settings, ``config/taclink_camera.yaml``) and estimator (the
+  estimator node's, ``config/taclink_estimator.yaml``) on the skin node positions; the
+  strongest contact (or a zero wrench) reaches the controller ``sensing_latency_s`` later,
+  nothing on a faulty frame;
+- ``admittance_controller``: ``CollisionController`` (the node's core, unchanged) with the
+  node's parameter file (``config/admittance_controller.yaml``) and the trial's M, C, eps_c
+  and strategy: J_c at the estimated contact point (Eq. 4), the strategy (reactive Eqs. 3-6,
+  control stop, none), the fail-safe; on the stiff link the tau-observer on the joint loads
+  (``contact_source: observer``, Sec. IV-C), fed every joint state (1 kHz) as in the node;
+  one command per two joint states (500 Hz);
+- ``teleop``: a constant joint-1 speed toward the fixture, from the first contact estimate's
+  arrival on (the controller's fail-safe holds a moving arm that has no estimate yet; in the
+  graph the operator starts once the estimator is up).
 
 Phases as Fig. 7: the operator commands a constant joint-1 speed toward the fixture
 (pre-collision), the contact is detected (collision), the strategy reacts (recovery).
+
+Batch-only savings, each leaving the trial's results as they are (``docs/experiments.md``,
+"Batch speed"; unit-tested):
+
+- the reduced skin (``BATCH_SKIN_REGION``), its fixed nodes merged into the link body
+  (``WorldConfig.skin_merge_inactive``: the same dynamics with 141 instead of 395 bodies);
+- a trial ends once it has settled (:func:`_at_rest`: the reaction is latched, the command,
+  the velocity loop and every degree of freedom at rest, the reactive law fed no force, for
+  ``settle_hold_s``) instead of always running ``duration``: nothing moves after that, so the
+  metrics of the record are those of the full-length trial;
+- a camera frame of a skin that has not moved since the last rendered frame by more than the
+  renderer's reuse tolerance, after a frame without contact, is not rendered nor estimated:
+  its estimate is that frame's (no contact; nothing can reach the 5 mm contact threshold).
 """
 
+from collections import deque
 from dataclasses import dataclass, field, replace
+import functools
 import math
-from typing import Dict, List, Optional, Tuple
+import time
+from typing import Any, Deque, Dict, List, Optional, Tuple
 
-import mujoco
 import numpy as np
 
-from tactile_arm.control.admittance import AdmittanceConfig
-from tactile_arm.control.common import ContactInput, ENGAGED_MODES
-from tactile_arm.control.momentum_observer import MomentumObserver, MomentumObserverConfig
-from tactile_arm.control.strategies import make_strategy
+from tactile_arm.control.contact_model import ArmKinematics
+from tactile_arm.control.controller import CollisionController
+from tactile_arm.control.node_config import (
+    ADMITTANCE_CONTROLLER_PARAMS, check_controller_params, controller_config)
 from tactile_arm.metrics.collision import collision_metrics, CollisionMetrics
+from tactile_arm.params import defaults, validate_all
 from tactile_arm.resources import config_path
 from tactile_arm.sim.mjcf_gen import FIXTURE_OFFSET_RAD
 from tactile_arm.sim.world import ArmWorld, WorldConfig
@@ -29,6 +59,10 @@ from tactile_arm.sim.world import ArmWorld, WorldConfig
 # Active skin region of the batch model: the rings and azimuths around the gauge fixture
 # (docs/experiments.md: checked against the full skin).
 BATCH_SKIN_REGION = (3, 13, 5, 18)
+MOMENT_ARM_M = 0.5        # l_f (Sec. IV-B): the fixture force's moment arm about joint 1
+CONTROLLER_FILE = 'admittance_controller.yaml'
+CAMERA_FILE = 'taclink_camera.yaml'
+ESTIMATOR_FILE = 'taclink_estimator.yaml'
 
 
 @dataclass(frozen=True)
@@ -42,16 +76,44 @@ class TrialConfig:
     inertia: float = 0.15              # M = diag(0.15, 0, ...)
     eps_c: Optional[float] = None      # N, Eq. 6; None: the TacLink's recognised force
                                        # (alpha_f x the on threshold, taclink_estimator.yaml)
-    seed: int = 0                      # camera noise
-    duration: float = 2.5              # s of sim time
+    seed: int = 0                      # camera noise, start jitter
+    duration: float = 2.5              # s of sim time at most (see end_when_settled)
     control_rate_hz: float = 500.0
-    camera_rate_hz: float = 100.0
-    sensing_latency_s: float = 0.01    # image -> estimate available (processing)
+    camera_rate_hz: float = 100.0      # a divisor of the 1 kHz physics rate
+    sensing_latency_s: float = 0.01    # image -> estimate at the controller (processing)
     observer_gain: float = 40.0        # 1/s, tau-observer (stiff link)
     observer_threshold_Nm: float = 1.0  # joint-1 residual threshold (stiff link)
     full_skin: bool = False            # True: all 384 nodes move (slow; for the check)
     approach_rad: Optional[float] = 0.02   # joint-1 travel to the first touch (None: 0.06)
+    operator_start_s: Optional[float] = None   # None: when the first estimate arrives
+    end_when_settled: bool = True      # end the trial once at rest (_at_rest), not at duration
+    settle_velocity: float = 1e-4      # rad/s (joints, command), m/s (skin nodes): at rest
+    settle_hold_s: float = 0.05        # at rest this long before the trial ends
+    skip_static_frames: bool = True    # no render/estimate of an unmoved skin without contact
     world: WorldConfig = field(default_factory=WorldConfig)
+
+    def __post_init__(self) -> None:
+        if self.link not in ('soft', 'stiff'):
+            raise ValueError(f'link must be soft or stiff, got {self.link!r}')
+        for name in ('speed', 'duration', 'control_rate_hz', 'camera_rate_hz',
+                     'settle_velocity'):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+                raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
+        for name in ('sensing_latency_s', 'settle_hold_s'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+                raise ValueError(f'{name} must be in [0, 1] s, got {value!r}')
+        for name in ('control_rate_hz', 'camera_rate_hz'):
+            per_step = 1.0 / (getattr(self, name) * self.world.timestep)
+            if abs(per_step - round(per_step)) > 1e-6 or round(per_step) < 1:
+                raise ValueError(f'{name} = {getattr(self, name):g} Hz must divide the physics '
+                                 f'rate {1.0 / self.world.timestep:g} Hz')
+        if self.operator_start_s is not None and not (
+                math.isfinite(self.operator_start_s)
+                and 0.0 <= self.operator_start_s < self.duration):
+            raise ValueError(f'operator_start_s must be in [0, duration), got '
+                             f'{self.operator_start_s!r}')
 
 
 @dataclass
@@ -59,7 +121,7 @@ class TrialResult:
     config: TrialConfig
     t: np.ndarray
     gauge_force: np.ndarray           # N, |force on the gauge|
-    estimated_force: np.ndarray       # N, f_c the controller saw (NaN: no estimate yet)
+    estimated_force: np.ndarray       # N, f_c the controller saw (stiff: |r_1| / l_f)
     commanded_velocity: np.ndarray    # rad/s, joint 1
     actual_velocity: np.ndarray       # rad/s, joint 1
     engaged: np.ndarray               # bool: the strategy reacting / stopped
@@ -69,91 +131,177 @@ class TrialResult:
     # depth" (alpha_f x contact_off_threshold): the smallest contact the sensing can still see
     metrics_release: Optional[CollisionMetrics] = None
     timings: Dict[str, float] = field(default_factory=dict)
+    # true contact depth max_i of the inward nodal displacement (Eq. 1-2 on the sim's skin,
+    # not the estimate), m, at the control steps (soft link; zeros on the stiff link)
+    true_depth: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    settled: bool = False             # the trial ended at rest before ``duration``
+    # per camera frame: (t, skipped as static, rendered frame reported a contact)
+    frames: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+
+@functools.lru_cache(maxsize=1)
+def taclink_settings():
+    """The TacLink estimator's settings (``config/taclink_estimator.yaml``), read once."""
+    from tactile_arm.taclink.estimator_config import load_settings
+    return load_settings(config_path(ESTIMATOR_FILE))
+
+
+def _node_values(file: str, node: str, specs) -> Dict[str, Any]:
+    """A node's parameter values: its specs' defaults under its shipped parameter file,
+    validated as the node validates them (ValueError with the reason)."""
+    import yaml
+    path = config_path(file)
+    doc = yaml.safe_load(path.read_text())
+    try:
+        given = doc[node]['ros__parameters']
+    except (KeyError, TypeError):
+        raise ValueError(f'{path}: no {node}: ros__parameters: section') from None
+    values = dict(defaults(specs), **given)
+    problems = validate_all(specs, values)
+    if problems:
+        raise ValueError(f'{path}: ' + '; '.join(problems.values()))
+    return values
+
+
+@functools.lru_cache(maxsize=4)
+def _shipped_values(file: str, node: str) -> Tuple[Tuple[str, Any], ...]:
+    if node == 'admittance_controller':
+        specs = ADMITTANCE_CONTROLLER_PARAMS
+    else:
+        from tactile_arm.taclink.node_config import TACLINK_CAMERA_PARAMS as specs
+    return tuple(_node_values(file, node, specs).items())
+
+
+def controller_values(cfg: TrialConfig) -> Dict[str, Any]:
+    """The ``admittance_controller`` parameters of a trial: the node's file with the trial's
+    link, strategy, M = diag(inertia, 0_5), C = diag(c, 0_5), K = 0, eps_c, contact source
+    (soft: the estimate; stiff: the tau-observer), observer gain and threshold, and the
+    estimate rate the fail-safe expects (the camera rate). ValueError with the reason."""
+    values = dict(_shipped_values(CONTROLLER_FILE, 'admittance_controller'))
+    n = len(values['inertia'])
+    eps_c = cfg.eps_c if cfg.eps_c is not None else taclink_settings().contact_force_threshold_N
+    values.update(
+        link=cfg.link, strategy=cfg.strategy,
+        inertia=[float(cfg.inertia)] + [0.0] * (n - 1),        # Sec. IV-B
+        damping=[float(cfg.damping)] + [0.0] * (n - 1),
+        stiffness=[0.0] * n, eps_c=float(eps_c),
+        contact_source='estimate' if cfg.link == 'soft' else 'observer',
+        observer_gain=float(cfg.observer_gain),
+        observer_threshold_Nm=float(cfg.observer_threshold_Nm),
+        contact_rate_hz=float(cfg.camera_rate_hz))
+    problems = validate_all(ADMITTANCE_CONTROLLER_PARAMS, values)
+    reason = '; '.join(problems.values()) if problems else check_controller_params(values)
+    if reason:
+        raise ValueError(f'trial controller parameters: {reason}')
+    return values
+
+
+# one estimate on its way to the controller: (due time, F_c on the arm, x_c or None)
+Delivery = Tuple[float, np.ndarray, Optional[np.ndarray]]
 
 
 class _TacLinkSensing:
-    """Renderer + estimator at the camera rate, the estimate delivered after a latency."""
+    """``taclink_camera`` + ``force_estimator`` at the camera rate, delivered after a latency."""
 
     def __init__(self, world: ArmWorld, cfg: TrialConfig) -> None:
-        from tactile_arm.taclink.renderer import RenderConfig, TacLinkRenderer
+        from tactile_arm.taclink.estimator_config import build_estimator, load_cameras
+        from tactile_arm.taclink.geometry import BarrelGeometry
+        from tactile_arm.taclink.node_config import render_config
+        from tactile_arm.taclink.renderer import TacLinkRenderer
         self.world = world
         settings = taclink_settings()
-        from tactile_arm.taclink.estimator_config import build_estimator, load_cameras
-        cameras = load_cameras(settings, config_path('taclink_estimator.yaml').parent)
-        self.renderer = TacLinkRenderer(cameras=cameras, config=RenderConfig(seed=cfg.seed))
+        config_dir = config_path(ESTIMATOR_FILE).parent
+        cameras = load_cameras(settings, config_dir)
+        camera_values = dict(_shipped_values(CAMERA_FILE, 'taclink_camera'), seed=cfg.seed)
+        render = render_config(camera_values)
+        self.renderer = TacLinkRenderer(cameras=cameras, config=render)
         # the force_estimator node's settings: alpha_f, on/off thresholds, depth model
-        self.estimator = build_estimator(settings, config_path('taclink_estimator.yaml').parent,
-                                         cameras=cameras)
+        self.estimator = build_estimator(settings, config_dir, cameras=cameras)
         self.link_id = world.model.body('taclink').id
-        self.pending: List[Tuple[float, Optional[Tuple[np.ndarray, np.ndarray, float]]]] = []
-        self.latest: Optional[Tuple[np.ndarray, np.ndarray, float]] = None
         self.latency = cfg.sensing_latency_s
+        self.pending: Deque[Delivery] = deque()
+        # a static skin: no node moved more than this since the last rendered frame
+        self.static_tolerance = render.reuse_tolerance if cfg.skip_static_frames else 0.0
+        self._rendered: Optional[np.ndarray] = None     # node positions of the last render
+        self._last_contact = True                       # the last rendered frame's outcome
+        self.frames: List[Tuple[float, bool, bool]] = []
+        geometry = BarrelGeometry()
+        self._inward = -geometry.radial_directions()
+
+    def true_depth(self, nodes: np.ndarray) -> float:
+        """max_i of the inward displacement of the sim's nodes (m): the skin's true d_c."""
+        d = np.einsum('ij,ij->i', nodes - self.world.skin_rest, self._inward)
+        return float(max(d.max(), 0.0))
 
     def capture(self, t: float) -> None:
-        images = self.renderer.render_nodes(self.world.skin_node_positions())
+        nodes = self.world.skin_node_positions()
+        static = (self._rendered is not None and not self._last_contact
+                  and not self.estimator.holding
+                  and float(np.abs(nodes - self._rendered).max()) <= self.static_tolerance)
+        if static:      # the estimate of this frame is the last one: no contact
+            self.frames.append((t, True, False))
+            self.pending.append((t + self.latency, np.zeros(3), None))
+            return
+        images = self.renderer.render_nodes(nodes)
         est = self.estimator.estimate(images)
-        result = None
-        if est.ok and est.contacts:
-            c = max(est.contacts, key=lambda k: k.force)
-            rot = self.world.data.xmat[self.link_id].reshape(3, 3)
-            pos = self.world.data.xpos[self.link_id]
-            point = pos + rot @ np.asarray(c.location)
-            force = rot @ np.asarray(c.force_vector)    # on the arm, inward along the normal
-            result = (point, force, float(c.force))
-        elif not est.ok:
-            result = self.latest   # a faulty frame: keep the last estimate
-        self.pending.append((t + self.latency, result))
+        self._rendered = nodes
+        if not est.ok:      # a faulty frame: the estimator publishes nothing
+            self._last_contact = True
+            self.frames.append((t, False, False))
+            return
+        self._last_contact = bool(est.contacts)
+        self.frames.append((t, False, self._last_contact))
+        if not est.contacts:        # a zero wrench
+            self.pending.append((t + self.latency, np.zeros(3), None))
+            return
+        from tactile_arm.taclink.estimator_config import contact_in_world
+        strongest = max(est.contacts, key=lambda c: c.depth)
+        rot = self.world.data.xmat[self.link_id].reshape(3, 3)
+        point, force = contact_in_world(strongest, rot, self.world.data.xpos[self.link_id])
+        self.pending.append((t + self.latency, force, point))   # on the arm, inward normal
 
-    def estimate(self, t: float) -> Optional[Tuple[np.ndarray, np.ndarray, float]]:
-        while self.pending and self.pending[0][0] <= t + 1e-12:
-            self.latest = self.pending.pop(0)[1]
-        return self.latest
-
-
-class _ObserverSensing:
-    """tau-observer on the measured joint torques (stiff link, Sec. IV-C)."""
-
-    def __init__(self, world: ArmWorld, cfg: TrialConfig) -> None:
-        n = world.n
-        threshold = np.full(n, np.inf)
-        threshold[0] = cfg.observer_threshold_Nm
-        self.world = world
-        self.observer = MomentumObserver(MomentumObserverConfig(
-            gain=np.full(n, cfg.observer_gain), threshold=threshold))
-        self._full_m = np.zeros((world.model.nv, world.model.nv))
-
-    def update(self, dt: float) -> ContactInput:
-        w = self.world
-        m, d = w.model, w.data
-        mujoco.mj_fullM(m, d, self._full_m)
-        dofs = w.dof_adr
-        mass = self._full_m[np.ix_(dofs, dofs)]
-        # the model's torques: Coriolis/gravity bias and the joints' passive damping
-        bias = d.qfrc_bias[dofs] - d.qfrc_passive[dofs]
-        out = self.observer.update(w.joint_positions(), w.joint_velocities(), w.joint_loads(),
-                                   dt, mass_matrix=mass, bias=bias)
-        return out.as_contact_input(float(abs(out.residual[0]) / 0.5))
+    def due(self, t: float) -> List[Delivery]:
+        out = []
+        while self.pending and self.pending[0][0] <= t + 1e-9:
+            out.append(self.pending.popleft())
+        return out
 
 
-def taclink_settings():
-    from tactile_arm.taclink.estimator_config import load_settings
-    return load_settings(config_path('taclink_estimator.yaml'))
+def batch_world(cfg: TrialConfig) -> ArmWorld:
+    """The trial's ArmWorld: the reduced, merged skin unless ``full_skin`` (soft link)."""
+    reduced = cfg.link == 'soft' and not cfg.full_skin
+    return ArmWorld(replace(cfg.world, link=cfg.link,
+                            skin_active_region=BATCH_SKIN_REGION if reduced else None,
+                            skin_merge_inactive=reduced))
 
 
-def _contact_jacobian(world: ArmWorld, point: np.ndarray) -> np.ndarray:
-    m, d = world.model, world.data
-    jacp = np.zeros((3, m.nv))
-    mujoco.mj_jac(m, d, jacp, None, point, m.body('taclink').id)
-    return jacp[:, world.dof_adr]
+def _at_rest(world: ArmWorld, command: np.ndarray, engaged: bool, contact_force: float,
+             strategy: str, tolerance: float) -> bool:
+    """The end-of-trial condition at one control step: nothing moves and nothing will.
+
+    The reaction is latched (the strategy engaged, or the protective stop), so the operator's
+    command no longer reaches the arm; the command qd_d, the velocity loop's reference and
+    every degree of freedom (arm joints rad/s, skin nodes m/s) are at most ``tolerance``; and
+    the reactive law is fed no force (with K = 0 its command decays from below ``tolerance``
+    with time constant M/C: the arm moves less than ``tolerance`` M/C further).
+    """
+    if not (engaged or world.protective_stop.latched):
+        return False
+    if strategy == 'reactive' and contact_force != 0.0:
+        return False
+    return (float(np.max(np.abs(command))) <= tolerance
+            and float(np.max(np.abs(world.velocity_loop.reference))) <= tolerance
+            and float(np.max(np.abs(world.data.qvel))) <= tolerance)
 
 
 def run_trial(cfg: TrialConfig) -> TrialResult:
     """Run one trial and compute the paper's metrics from the gauge force."""
-    import time as _time
-    wall0 = _time.perf_counter()
-    region = None if (cfg.full_skin or cfg.link != 'soft') else BATCH_SKIN_REGION
-    world = ArmWorld(replace(cfg.world, link=cfg.link, skin_active_region=region))
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    world = batch_world(cfg)
     n = world.n
+    values = controller_values(cfg)
+    kinematics = ArmKinematics(world.model, world.spec.joints, values['contact_body'])
+    controller = CollisionController(controller_config(values), kinematics)
     if cfg.approach_rad is not None:   # start close to the fixture (shorter pre-collision)
         # the seed also shifts the start by up to one camera period of travel, so that trials
         # meet the fixture at different phases of the camera frames (as real trials do)
@@ -161,58 +309,77 @@ def run_trial(cfg: TrialConfig) -> TrialResult:
         q = world.joint_positions()
         q[0] = FIXTURE_OFFSET_RAD - cfg.approach_rad - jitter
         world.set_joint_positions(q)
-    eps_c = cfg.eps_c if cfg.eps_c is not None else \
-        taclink_settings().contact_force_threshold_N
-    adm = AdmittanceConfig.paper(n_joints=n, damping=cfg.damping, inertia=cfg.inertia,
-                                 eps_c=eps_c)
-    strategy = make_strategy(cfg.strategy, adm)
     dt = world.model.opt.timestep
-    control_every = max(1, round(1.0 / (cfg.control_rate_hz * dt)))
-    camera_every = max(1, round(1.0 / (cfg.camera_rate_hz * dt)))
+    control_every = int(round(1.0 / (cfg.control_rate_hz * dt)))
+    camera_every = int(round(1.0 / (cfg.camera_rate_hz * dt)))
     soft = cfg.link == 'soft'
-    sensing = _TacLinkSensing(world, cfg) if soft else _ObserverSensing(world, cfg)
+    sensing = _TacLinkSensing(world, cfg) if soft else None
+    observer = not soft
+    operator_start = cfg.operator_start_s if cfg.operator_start_s is not None else (
+        cfg.sensing_latency_s if soft else 0.0)
     qd_c = np.zeros(n)
     qd_c[0] = cfg.speed
+    zero = np.zeros(n)
     steps = int(round(cfg.duration / dt))
     rows = []
-    command = qd_c.copy()
-    out = None
     t_sense = 0.0
+    rest_elapsed = 0.0
+    settled = False
+    k = 0
     for k in range(steps):
         t = world.time
         if soft and k % camera_every == 0:
-            t0 = _time.perf_counter()
+            t0 = time.perf_counter()
             sensing.capture(t)
-            t_sense += _time.perf_counter() - t0
-        if k % control_every == 0:
+            t_sense += time.perf_counter() - t0
+        control = k % control_every == 0
+        if observer or control:     # /joint_states (the observer runs on every one)
+            controller.joint_state(t, world.joint_positions(), world.joint_velocities(),
+                                   world.joint_loads())
+        if control:
             if soft:
-                est = sensing.estimate(t)
-                contact = (ContactInput.from_wrench(est[1], _contact_jacobian(world, est[0]),
-                                                    contact_force=est[2])
-                           if est is not None else ContactInput.none(n))
-            else:
-                contact = sensing.update(control_every * dt)
-            out = strategy.update(world.joint_positions(), world.joint_velocities(), qd_c,
-                                  contact, control_every * dt)
-            command = out.joint_velocity
-            world.command_velocity(command)
-            rows.append((t, float(np.linalg.norm(world.gauge_force())), out.contact_force,
-                         float(command[0]), float(world.joint_velocities()[0]),
-                         out.mode in ENGAGED_MODES))
+                for _, force, point in sensing.due(t):        # /contact/point, /contact/wrench
+                    if point is not None:
+                        controller.contact_point(point)
+                    controller.contact_estimate(force)
+            controller.operator_command(qd_c if t >= operator_start - 1e-9 else zero)
+            step = controller.command()
+            world.command_velocity(step.joint_velocity)
+            f_c = (step.contact_force if soft
+                   else float(abs(controller.residual[0])) / MOMENT_ARM_M)
+            depth = sensing.true_depth(world.skin_node_positions()) if soft else 0.0
+            rows.append((t, float(np.linalg.norm(world.gauge_force())), f_c,
+                         float(step.joint_velocity[0]), float(world.joint_velocities()[0]),
+                         step.engaged, depth))
+            if cfg.end_when_settled:
+                if _at_rest(world, step.joint_velocity, step.engaged, step.contact_force,
+                            cfg.strategy, cfg.settle_velocity):
+                    rest_elapsed += control_every * dt
+                else:
+                    rest_elapsed = 0.0
+                if rest_elapsed >= cfg.settle_hold_s - 1e-9:
+                    settled = True
+                    break
         world.step()
     arr = np.array(rows, dtype=float)
-    metrics = collision_metrics(arr[:, 0], arr[:, 1], engaged=arr[:, 5].astype(bool))
+    engaged = arr[:, 5].astype(bool)
+    metrics = collision_metrics(arr[:, 0], arr[:, 1], engaged=engaged)
     settings = taclink_settings()
     release_force = max(0.05, settings.alpha_f_N_per_m * settings.contact_off_threshold_m)
-    metrics_release = collision_metrics(arr[:, 0], arr[:, 1], engaged=arr[:, 5].astype(bool),
+    metrics_release = collision_metrics(arr[:, 0], arr[:, 1], engaged=engaged,
                                         recovery_threshold=release_force)
-    wall = _time.perf_counter() - wall0
-    return TrialResult(cfg, arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3], arr[:, 4],
-                       arr[:, 5].astype(bool), world.protective_stop.count > 0, metrics,
-                       metrics_release,
-                       {'wall_s': wall, 'sensing_s': t_sense,
-                        'real_time_factor': cfg.duration / wall, 'release_force_N':
-                        release_force})
+    wall = time.perf_counter() - wall0
+    sim_s = (k + 1) * dt if settled else steps * dt
+    frames = np.array(sensing.frames, dtype=float).reshape(-1, 3) if soft else np.zeros((0, 3))
+    return TrialResult(cfg, arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3], arr[:, 4], engaged,
+                       world.protective_stop.count > 0, metrics, metrics_release,
+                       {'wall_s': wall, 'cpu_s': time.process_time() - cpu0,
+                        'sensing_s': t_sense, 'sim_s': sim_s, 'real_time_factor': sim_s / wall,
+                        'release_force_N': release_force,
+                        'frames_rendered': int(np.sum(frames[:, 1] == 0)),
+                        'frames_skipped': int(np.sum(frames[:, 1] == 1)),
+                        'fail_safe_trips': controller.watchdog.trips},
+                       true_depth=arr[:, 6], settled=settled, frames=frames)
 
 
 def trial_summary(result: TrialResult) -> Dict[str, float]:

@@ -93,6 +93,11 @@ class WorldConfig:
     # [a0, a1) keep their joints (and the membrane tendons between them); the others stay at
     # rest as fixed bodies (still colliding, still rendered). None: the full skin.
     skin_active_region: Optional[Tuple[int, int, int, int]] = None
+    # With a region: merge the inactive (fixed) nodes into the link body instead: their mass
+    # and inertia are added to the link's inertial, their bodies and collision spheres dropped
+    # (the caller checks that nothing touches them); skin_node_positions() still gives every
+    # node, the merged ones at rest. The same dynamics with about half the bodies per step.
+    skin_merge_inactive: bool = False
 
 
 @dataclass
@@ -105,19 +110,22 @@ class Contact:
     other_geom: str
 
 
-_REDUCED_CACHE: Dict[Tuple[str, Tuple[int, int, int, int]], mujoco.MjModel] = {}
+_REDUCED_CACHE: Dict[tuple, Tuple[mujoco.MjModel, Optional[np.ndarray]]] = {}
 
 
-def _load_model(path: str, region: Optional[Tuple[int, int, int, int]],
-                prefix: str) -> mujoco.MjModel:
+def _load_model(path: str, region: Optional[Tuple[int, int, int, int]], prefix: str,
+                merge_inactive: bool = False) -> Tuple[mujoco.MjModel, Optional[np.ndarray]]:
     """The scenario's MJCF, optionally with the skin reduced to an active region.
 
     The reduction edits the MJCF text (drops the joints of the inactive nodes, the membrane
-    tendons that touch them and their keyframe entries) and caches the compiled model.
+    tendons that touch them and their keyframe entries) and caches the compiled model. With
+    ``merge_inactive`` the inactive node bodies are also removed and their mass and inertia
+    added to their parent's inertial (:func:`_merge_fixed_nodes`). Returns the model and, when
+    nodes were merged, the rest positions of all nodes in the parent's frame (else None).
     """
     if region is None or not prefix:
-        return mujoco.MjModel.from_xml_path(path)
-    key = (path, tuple(region))
+        return mujoco.MjModel.from_xml_path(path), None
+    key = (path, tuple(region), bool(merge_inactive))
     if key not in _REDUCED_CACHE:
         import re
         from tactile_arm.taclink.geometry import BarrelGeometry
@@ -141,8 +149,75 @@ def _load_model(path: str, region: Optional[Tuple[int, int, int, int]],
             return 'qpos="' + ' '.join(values[:n_arm] + ['0'] * len(active)) + '"'
 
         text = re.sub(r'qpos="([^"]*)"', keyframe, text, count=1)
-        _REDUCED_CACHE[key] = mujoco.MjModel.from_xml_string(text)
+        rest = None
+        if merge_inactive:
+            text, rest = _merge_fixed_nodes(text, prefix, geom.n_nodes, active)
+        _REDUCED_CACHE[key] = (mujoco.MjModel.from_xml_string(text), rest)
     return _REDUCED_CACHE[key]
+
+
+def _merge_fixed_nodes(text: str, prefix: str, n_nodes: int, active: set
+                       ) -> Tuple[str, np.ndarray]:
+    """Remove the jointless skin-node bodies (not in ``active``) of a reduced MJCF and add
+    their mass, centre of mass and inertia to their parent body's ``<inertial>``.
+
+    A jointless body is welded to its parent: one rigid body with the combined mass
+    properties has the same dynamics (the gravity compensation of both is ``gravcomp=1``).
+    Returns the edited text and the rest positions (N, 3) of all nodes in the parent's frame.
+    """
+    import re
+    model = mujoco.MjModel.from_xml_string(text)
+    ids = [model.body(f'{prefix}{i}').id for i in range(n_nodes)]
+    rest = model.body_pos[ids].copy()
+    parents = {int(model.body_parentid[b]) for b in ids}
+    if len(parents) != 1:
+        raise ValueError('skin nodes with different parents cannot be merged')
+    parent = parents.pop()
+    if model.body_gravcomp[parent] != 1.0 or np.any(model.body_gravcomp[ids] != 1.0):
+        raise ValueError('merging needs gravcomp=1 on the link and its nodes')
+    fixed = [b for i, b in enumerate(ids) if i not in active]
+    if any(model.body_jntnum[b] for b in fixed):
+        raise ValueError('an inactive node still has a joint')
+    bodies = [parent] + fixed
+    mass = model.body_mass[bodies]
+    centres, tensors = [], []
+    for b in bodies:
+        if b == parent:                      # the parent's own inertial, in its frame
+            rot_b, pos_b = np.eye(3), np.zeros(3)
+        else:                                # a node body's frame in the parent's frame
+            rot_b = _quat_matrix(model.body_quat[b])
+            pos_b = model.body_pos[b]
+        rot_i = rot_b @ _quat_matrix(model.body_iquat[b])
+        centres.append(pos_b + rot_b @ model.body_ipos[b])
+        tensors.append(rot_i @ np.diag(model.body_inertia[b]) @ rot_i.T)
+    total = float(mass.sum())
+    com = (mass[:, None] * np.array(centres)).sum(axis=0) / total
+    inertia = np.zeros((3, 3))
+    for m_b, c_b, t_b in zip(mass, centres, tensors):     # parallel axis theorem
+        d = c_b - com
+        inertia += t_b + m_b * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    parent_name = model.body(parent).name
+    full = (inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2],
+            inertia[1, 2])
+    inertial = (f'<inertial pos="{" ".join(f"{float(v):.17g}" for v in com)}" '
+                f'mass="{total:.17g}" fullinertia="{" ".join(f"{float(v):.17g}" for v in full)}"/>')
+    head = re.search(rf'<body name="{parent_name}"[^>]*>', text)
+    found = re.compile(r'<inertial[^>]*/>').search(text, head.end())
+    if found is None or text.find('<body', head.end(), found.start()) >= 0:
+        raise ValueError(f'body {parent_name!r} has no <inertial> of its own to merge into')
+    text = text[:found.start()] + inertial + text[found.end():]
+
+    def body(m: 're.Match') -> str:
+        return m.group(0) if int(m.group(1)) in active else ''
+
+    text = re.sub(rf'<body name="{prefix}(\d+)"[^>]*>\s*<geom[^>]*/>\s*</body>', body, text)
+    return text, rest
+
+
+def _quat_matrix(quat: np.ndarray) -> np.ndarray:
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=float))
+    return mat.reshape(3, 3)
 
 
 class ArmWorld:
@@ -159,8 +234,9 @@ class ArmWorld:
         self.config = config
         self.spec = spec
         self.model_name = spec.models[config.link]
-        self.model = _load_model(str(model_path(self.model_name)), config.skin_active_region,
-                                 spec.skin_node_prefix)
+        self.model, self._merged_skin_rest = _load_model(
+            str(model_path(self.model_name)), config.skin_active_region, spec.skin_node_prefix,
+            config.skin_merge_inactive and config.link == 'soft')
         self.model.opt.timestep = config.timestep
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -217,17 +293,23 @@ class ArmWorld:
         self.skin_body_ids = np.zeros(0, dtype=int)
         if not spec.skin_node_prefix or self.config.link != 'soft':
             return
-        ids, i = [], 0
-        while True:
-            bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f'{spec.skin_node_prefix}{i}')
-            if bid < 0:
-                break
-            ids.append(bid)
-            i += 1
-        self.skin_body_ids = np.array(ids, dtype=int)
         self.skin_frame_id = m.body(spec.skin_frame_body).id
+        merged = self._merged_skin_rest
+        n_nodes = len(merged) if merged is not None else None
+        ids, rows, i = [], [], 0
+        while n_nodes is None or i < n_nodes:
+            bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f'{spec.skin_node_prefix}{i}')
+            if bid >= 0:
+                ids.append(bid)
+                rows.append(i)
+            elif n_nodes is None:
+                break
+            i += 1
+        self.skin_body_ids = np.array(ids, dtype=int)      # nodes that are bodies of the model
+        self._skin_rows = np.array(rows, dtype=int)        # their indices among all nodes
         # rest positions x_i^o in the link frame (Eq. 1): the node bodies' positions in the model
-        self.skin_rest = m.body_pos[self.skin_body_ids].copy()
+        self.skin_rest = (merged.copy() if merged is not None
+                          else m.body_pos[self.skin_body_ids].copy())
 
     def _init_patches(self) -> None:
         m = self.model
@@ -422,7 +504,12 @@ class ArmWorld:
         d = self.data
         frame_pos = d.xpos[self.skin_frame_id]
         frame_rot = d.xmat[self.skin_frame_id].reshape(3, 3)
-        return (d.xpos[self.skin_body_ids] - frame_pos) @ frame_rot
+        bodies = (d.xpos[self.skin_body_ids] - frame_pos) @ frame_rot
+        if self._merged_skin_rest is None:
+            return bodies
+        out = self.skin_rest.copy()           # merged nodes: welded at rest
+        out[self._skin_rows] = bodies
+        return out
 
     def skin_displacements(self) -> np.ndarray:
         """Nodal displacements d_i = x_i - x_i^o (Eq. 1 of paper 001), link frame (N, 3)."""
