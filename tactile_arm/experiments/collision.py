@@ -38,12 +38,14 @@ Batch-only savings, each leaving the trial's results as they are (``docs/experim
 """
 
 from collections import deque
+import copy
 from dataclasses import dataclass, field, replace
 import functools
 import math
 import time
 from typing import Any, Deque, Dict, List, Optional, Tuple
 
+import mujoco
 import numpy as np
 
 from tactile_arm.control.contact_model import ArmKinematics
@@ -204,34 +206,29 @@ class _TacLinkSensing:
     """``taclink_camera`` + ``force_estimator`` at the camera rate, delivered after a latency."""
 
     def __init__(self, world: ArmWorld, cfg: TrialConfig) -> None:
-        from tactile_arm.taclink.estimator_config import build_estimator, load_cameras
-        from tactile_arm.taclink.geometry import BarrelGeometry
-        from tactile_arm.taclink.node_config import render_config
-        from tactile_arm.taclink.renderer import TacLinkRenderer
         self.world = world
-        settings = taclink_settings()
-        config_dir = config_path(ESTIMATOR_FILE).parent
-        cameras = load_cameras(settings, config_dir)
-        camera_values = dict(_shipped_values(CAMERA_FILE, 'taclink_camera'), seed=cfg.seed)
-        render = render_config(camera_values)
-        self.renderer = TacLinkRenderer(cameras=cameras, config=render)
-        # the force_estimator node's settings: alpha_f, on/off thresholds, depth model
-        self.estimator = build_estimator(settings, config_dir, cameras=cameras)
+        renderer, estimator = _pristine_sensing(cfg.seed)
+        self.renderer = copy.deepcopy(renderer)       # as built: the same as a new one
+        self.estimator = copy.deepcopy(estimator)     # the force_estimator node's settings
         self.link_id = world.model.body('taclink').id
         self.latency = cfg.sensing_latency_s
         self.pending: Deque[Delivery] = deque()
         # a static skin: no node moved more than this since the last rendered frame
-        self.static_tolerance = render.reuse_tolerance if cfg.skip_static_frames else 0.0
+        tolerance = self.renderer.renderers[0].config.reuse_tolerance
+        self.static_tolerance = tolerance if cfg.skip_static_frames else 0.0
         self._rendered: Optional[np.ndarray] = None     # node positions of the last render
         self._last_contact = True                       # the last rendered frame's outcome
         self.frames: List[Tuple[float, bool, bool]] = []
-        geometry = BarrelGeometry()
-        self._inward = -geometry.radial_directions()
+        # each node's slide joint runs along its inward normal: its position is the node's
+        # depth (Eq. 1 along -u_i); the merged nodes are at rest
+        m, prefix = world.model, world.spec.skin_node_prefix
+        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f'{prefix}{i}')
+               for i in range(len(world.skin_rest))]
+        self._depth_adr = m.jnt_qposadr[[j for j in ids if j >= 0]]
 
-    def true_depth(self, nodes: np.ndarray) -> float:
+    def true_depth(self) -> float:
         """max_i of the inward displacement of the sim's nodes (m): the skin's true d_c."""
-        d = np.einsum('ij,ij->i', nodes - self.world.skin_rest, self._inward)
-        return float(max(d.max(), 0.0))
+        return float(max(self.world.data.qpos[self._depth_adr].max(), 0.0))
 
     def capture(self, t: float) -> None:
         nodes = self.world.skin_node_positions()
@@ -265,6 +262,22 @@ class _TacLinkSensing:
         while self.pending and self.pending[0][0] <= t + 1e-9:
             out.append(self.pending.popleft())
         return out
+
+
+@functools.lru_cache(maxsize=8)
+def _pristine_sensing(seed: int):
+    """The renderer (the camera node's settings, its ``seed`` set to the trial's) and the
+    estimator (the estimator node's settings) as built, kept per process: a trial works on a
+    copy, so building them (the renderer's noise bank) is paid once per seed."""
+    from tactile_arm.taclink.estimator_config import build_estimator, load_cameras
+    from tactile_arm.taclink.node_config import render_config
+    from tactile_arm.taclink.renderer import TacLinkRenderer
+    settings = taclink_settings()
+    config_dir = config_path(ESTIMATOR_FILE).parent
+    cameras = load_cameras(settings, config_dir)
+    camera_values = dict(_shipped_values(CAMERA_FILE, 'taclink_camera'), seed=int(seed))
+    renderer = TacLinkRenderer(cameras=cameras, config=render_config(camera_values))
+    return renderer, build_estimator(settings, config_dir, cameras=cameras)
 
 
 def batch_world(cfg: TrialConfig) -> ArmWorld:
@@ -347,7 +360,7 @@ def run_trial(cfg: TrialConfig) -> TrialResult:
             world.command_velocity(step.joint_velocity)
             f_c = (step.contact_force if soft
                    else float(abs(controller.residual[0])) / MOMENT_ARM_M)
-            depth = sensing.true_depth(world.skin_node_positions()) if soft else 0.0
+            depth = sensing.true_depth() if soft else 0.0
             rows.append((t, float(np.linalg.norm(world.gauge_force())), f_c,
                          float(step.joint_velocity[0]), float(world.joint_velocities()[0]),
                          step.engaged, depth))

@@ -49,6 +49,7 @@ class VelocityLoop:
         self.reset()
 
     def reset(self) -> None:
+        self._dt = None                       # the step of the cached per-step constants
         self._queue: Deque[Tuple[float, np.ndarray]] = deque()
         self._active = np.zeros(self.n)       # command after the delay
         self._active_time = -np.inf           # when the active command was sent
@@ -66,13 +67,18 @@ class VelocityLoop:
         while self._queue and self._queue[0][0] + cfg.delay_s <= t + 1e-12:
             self._active_time, self._active = self._queue.popleft()
         self.stale = (t - self._active_time) > cfg.command_timeout_s + cfg.delay_s
-        target = np.zeros(self.n) if (hold or self.stale) else np.clip(
-            self._active, -self._vmax, self._vmax)
-        step = self._amax * dt
-        self._limited = self._limited + np.clip(target - self._limited, -step, step)
-        if cfg.lag_s > 0.0:
-            alpha = 1.0 - np.exp(-dt / cfg.lag_s)
-            self.reference = self.reference + alpha * (self._limited - self.reference)
+        if dt != self._dt:                    # per-step constants, computed once per dt
+            self._dt = dt
+            self._step = self._amax * dt
+            self._alpha = 1.0 - np.exp(-dt / cfg.lag_s) if cfg.lag_s > 0.0 else None
+        # np.minimum(np.maximum(...)) is np.clip for the finite commands it is given, cheaper
+        target = np.zeros(self.n) if (hold or self.stale) else np.minimum(
+            np.maximum(self._active, -self._vmax), self._vmax)
+        step = self._step
+        self._limited = self._limited + np.minimum(np.maximum(target - self._limited, -step),
+                                                   step)
+        if self._alpha is not None:
+            self.reference = self.reference + self._alpha * (self._limited - self.reference)
         else:
             self.reference = self._limited.copy()
         return self.reference
@@ -93,6 +99,8 @@ class ProtectiveStop:
         self.latched = False
         self.reason = ''
         self.count = 0
+        self._torque_limit: Tuple[Optional[ProtectiveStopConfig], np.ndarray] = (None,
+                                                                                np.zeros(0))
 
     def check(self, contact_force_N: float, servo_torque_Nm: np.ndarray, t: float) -> bool:
         cfg = self.config
@@ -103,7 +111,9 @@ class ProtectiveStop:
             reason = (f'contact force {contact_force_N:.1f} N > {cfg.max_contact_force_N:.1f} N '
                       f'at t={t:.3f} s')
         elif cfg.max_joint_torque_Nm:
-            over = np.abs(servo_torque_Nm) > np.asarray(cfg.max_joint_torque_Nm)
+            if self._torque_limit[0] is not cfg:      # the config may be replaced at run time
+                self._torque_limit = (cfg, np.asarray(cfg.max_joint_torque_Nm, dtype=float))
+            over = np.abs(servo_torque_Nm) > self._torque_limit[1]
             if np.any(over):
                 j = int(np.argmax(over))
                 reason = (f'joint {j} servo torque {servo_torque_Nm[j]:.1f} N m exceeds '

@@ -110,6 +110,8 @@ class Contact:
     other_geom: str
 
 
+_CONTACT_COMPONENTS = np.arange(3)     # efc rows of a contact: normal, two tangential
+
 _REDUCED_CACHE: Dict[tuple, Tuple[mujoco.MjModel, Optional[np.ndarray]]] = {}
 
 
@@ -259,6 +261,8 @@ class ArmWorld:
         self._arm_geom_mask = np.zeros(m.ngeom, dtype=bool)
         self._arm_geom_mask[list(self._arm_geoms)] = True
         self._gauge_geoms = {m.geom(g).id for g in spec.gauge_geoms}
+        self._gauge_mask = np.zeros(m.ngeom, dtype=bool)
+        self._gauge_mask[list(self._gauge_geoms)] = True
         self._probe_act = np.array([m.actuator(p).id for p in spec.probe_joints], dtype=int)
         self._probe_qpos = np.array([m.jnt_qposadr[m.joint(p).id] for p in spec.probe_joints],
                                     dtype=int)
@@ -450,23 +454,25 @@ class ArmWorld:
         con = d.contact
         g1 = con.geom1[:ncon]
         g2 = con.geom2[:ncon]
-        in1 = self._arm_geom_mask[g1]
         in2 = self._arm_geom_mask[g2]
-        keep = (in1 != in2) & (con.efc_address[:ncon] >= 0)
-        adr = con.efc_address[:ncon][keep]
+        address = con.efc_address[:ncon]
+        keep = (self._arm_geom_mask[g1] != in2) & (address >= 0)
+        adr = address[keep]
         dim = con.dim[:ncon][keep]
-        local = np.zeros((len(adr), 3))
-        local[:, 0] = d.efc_force[adr]
-        has_t = dim >= 3
-        local[has_t, 1] = d.efc_force[adr[has_t] + 1]
-        local[has_t, 2] = d.efc_force[adr[has_t] + 2]
+        if dim.size and dim.min() >= 3:       # normal and both tangential components
+            local = d.efc_force[adr[:, None] + _CONTACT_COMPONENTS]
+        else:
+            local = np.zeros((len(adr), 3))
+            local[:, 0] = d.efc_force[adr]
+            has_t = dim >= 3
+            local[has_t, 1] = d.efc_force[adr[has_t] + 1]
+            local[has_t, 2] = d.efc_force[adr[has_t] + 2]
         frames = con.frame[:ncon][keep].reshape(-1, 3, 3)
         force_on_g2 = np.einsum('kij,ki->kj', frames, local)   # frame rows are the axes
-        sign = np.where(in2[keep], 1.0, -1.0)[:, None]
-        forces = force_on_g2 * sign
-        arm = np.where(in2[keep], g2[keep], g1[keep])
-        other = np.where(in2[keep], g1[keep], g2[keep])
-        return con.pos[:ncon][keep].copy(), forces, arm, other
+        in2 = in2[keep]
+        forces = force_on_g2 * np.where(in2, 1.0, -1.0)[:, None]
+        g1, g2 = g1[keep], g2[keep]
+        return con.pos[:ncon][keep], forces, np.where(in2, g2, g1), np.where(in2, g1, g2)
 
     def contact_force_magnitude(self) -> float:
         """Magnitude of the total contact force on the arm (N)."""
@@ -491,10 +497,9 @@ class ArmWorld:
         total = np.zeros(3)
         if not self._gauge_geoms:
             return total
-        gauge_names = {self.model.geom(g).name for g in self._gauge_geoms}
-        for c in self.contacts():
-            if c.other_geom in gauge_names:
-                total -= c.force
+        _, forces, _, other = self._arm_contact_arrays()
+        for force in forces[self._gauge_mask[other]]:     # in contact order, as contacts()
+            total -= force
         return total
 
     def skin_node_positions(self) -> np.ndarray:
