@@ -1,4 +1,4 @@
-"""tactile-arm experiment table1 | damping-sweep | speed-sweep | compare (paper 001)."""
+"""tactile-arm experiment table1 | damping-sweep | speed-sweep | compare | camera-rate."""
 
 import sys
 
@@ -8,7 +8,20 @@ DESCRIPTIONS = {
     'speed-sweep': 'Fig. 6b: the pre-contact speed at c = 5.',
     'compare': 'Fig. 8: soft/stiff link x control stop/reactive control at each speed, with '
                'the UR-like protective stop.',
+    'camera-rate': 'Table I at each camera rate (--rates) and processing latency '
+                   '(--latencies): the reactive time against the physical limit of the 5 mm '
+                   'contact threshold, (threshold depth) / (impact speed).',
 }
+
+
+def _rate(text: str) -> float:
+    value = float(text)
+    per_step = 1000.0 / value if value > 0 else 0.0
+    if not (value > 0 and abs(per_step - round(per_step)) < 1e-9):
+        import argparse
+        raise argparse.ArgumentTypeError(f'{text}: a camera rate must divide the 1 kHz physics '
+                                         'rate (e.g. 100, 200, 250, 500, 1000)')
+    return value
 
 
 def add_to(experiment_subparsers) -> None:
@@ -17,10 +30,23 @@ def add_to(experiment_subparsers) -> None:
         p = experiment_subparsers.add_parser(
             name, help=text, description=text + ' A batch run over the same algorithm modules '
             'as the node graph (MuJoCo, TacLink renderer + estimator or tau-observer, the '
-            'strategy), much faster than the graph; writes JSON rows, a Markdown report with '
-            'the paper\'s numbers and PNG plots.')
+            'admittance_controller\'s CollisionController), much faster than the graph; writes '
+            'JSON rows, a Markdown report with the paper\'s numbers and PNG plots.')
         p.add_argument('--trials', type=int, default=5, help='trials per condition (seeds)')
-        p.add_argument('--duration', type=float, default=1.6, help='sim seconds per trial')
+        p.add_argument('--duration', type=float, default=2.5,
+                       help='sim seconds per trial at most (a trial ends once it has settled '
+                       'unless --full-length)')
+        p.add_argument('--full-length', action='store_true',
+                       help='run every trial for --duration (no end once settled)')
+        p.add_argument('--camera-rate', type=_rate, default=100.0, metavar='HZ',
+                       help='TacLink camera rate (a divisor of 1000)')
+        p.add_argument('--sensing-latency', type=float, default=0.01, metavar='S',
+                       help='image -> estimate at the controller (processing), s')
+        if name == 'camera-rate':
+            p.add_argument('--rates', type=_rate, nargs='+', default=[100.0, 500.0],
+                           metavar='HZ', help='camera rates to compare')
+            p.add_argument('--latencies', type=float, nargs='+', default=[0.01, 0.002],
+                           metavar='S', help='processing latencies to compare')
         p.add_argument('--workers', type=int, default=2, help='parallel worker processes')
         p.add_argument('--json', default='', help='write {"rows": [...]} to FILE')
         p.add_argument('--out', default='', help='directory for the report and plots')
@@ -31,13 +57,26 @@ def add_to(experiment_subparsers) -> None:
 def run_collision_experiment(args) -> int:
     from tactile_arm.experiments.collision import TrialConfig
     from dataclasses import replace
-    from tactile_arm.experiments.sweeps import calibrate_stiff_observer, report_markdown, \
-        run_sweep, SWEEPS, write_outputs
+    from tactile_arm.experiments.sweeps import calibrate_stiff_observer, camera_rate, \
+        report_markdown, run_sweep, SWEEPS, write_outputs
     if args.trials < 1 or args.duration <= 0 or args.workers < 1:
         print('experiment: --trials, --duration and --workers must be positive', file=sys.stderr)
         return 2
-    conditions = SWEEPS[args.experiment_name]()
-    base = TrialConfig(duration=args.duration)
+    latencies = [args.sensing_latency] + list(getattr(args, 'latencies', []))
+    if not all(0.0 <= v <= 1.0 for v in latencies):
+        print('experiment: a sensing latency must be in [0, 1] s', file=sys.stderr)
+        return 2
+    if args.experiment_name == 'camera-rate':
+        conditions = camera_rate(args.rates, args.latencies)
+    else:
+        conditions = SWEEPS[args.experiment_name]()
+    try:
+        base = TrialConfig(duration=args.duration, end_when_settled=not args.full_length,
+                           camera_rate_hz=args.camera_rate,
+                           sensing_latency_s=args.sensing_latency)
+    except ValueError as exc:
+        print(f'experiment: {exc}', file=sys.stderr)
+        return 2
     observer = None
     if any(c.link == 'stiff' for c in conditions):
         observer = calibrate_stiff_observer(base)

@@ -137,7 +137,9 @@ class TrialResult:
     # not the estimate), m, at the control steps (soft link; zeros on the stiff link)
     true_depth: np.ndarray = field(default_factory=lambda: np.zeros(0))
     settled: bool = False             # the trial ended at rest before ``duration``
-    # per camera frame: (t, skipped as static, rendered frame reported a contact)
+    # per camera frame: (t, static: no node moved beyond the renderer's reuse tolerance since
+    # the last rendered frame, after one without contact (skipped if skip_static_frames);
+    # the estimate reported a contact)
     frames: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
 
@@ -214,8 +216,8 @@ class _TacLinkSensing:
         self.latency = cfg.sensing_latency_s
         self.pending: Deque[Delivery] = deque()
         # a static skin: no node moved more than this since the last rendered frame
-        tolerance = self.renderer.renderers[0].config.reuse_tolerance
-        self.static_tolerance = tolerance if cfg.skip_static_frames else 0.0
+        self.static_tolerance = self.renderer.renderers[0].config.reuse_tolerance
+        self.skip_static = cfg.skip_static_frames and self.static_tolerance > 0.0
         self._rendered: Optional[np.ndarray] = None     # node positions of the last render
         self._last_contact = True                       # the last rendered frame's outcome
         self.frames: List[Tuple[float, bool, bool]] = []
@@ -235,19 +237,20 @@ class _TacLinkSensing:
         static = (self._rendered is not None and not self._last_contact
                   and not self.estimator.holding
                   and float(np.abs(nodes - self._rendered).max()) <= self.static_tolerance)
-        if static:      # the estimate of this frame is the last one: no contact
+        if static and self.skip_static:   # the estimate of this frame is the last: no contact
             self.frames.append((t, True, False))
             self.pending.append((t + self.latency, np.zeros(3), None))
             return
         images = self.renderer.render_nodes(nodes)
         est = self.estimator.estimate(images)
-        self._rendered = nodes
+        if not static:
+            self._rendered = nodes
         if not est.ok:      # a faulty frame: the estimator publishes nothing
             self._last_contact = True
-            self.frames.append((t, False, False))
+            self.frames.append((t, static, False))
             return
         self._last_contact = bool(est.contacts)
-        self.frames.append((t, False, self._last_contact))
+        self.frames.append((t, static, self._last_contact))
         if not est.contacts:        # a zero wrench
             self.pending.append((t + self.latency, np.zeros(3), None))
             return
@@ -382,17 +385,55 @@ def run_trial(cfg: TrialConfig) -> TrialResult:
     metrics_release = collision_metrics(arr[:, 0], arr[:, 1], engaged=engaged,
                                         recovery_threshold=release_force)
     wall = time.perf_counter() - wall0
-    sim_s = (k + 1) * dt if settled else steps * dt
+    sim_s = world.time       # the sim time stepped
     frames = np.array(sensing.frames, dtype=float).reshape(-1, 3) if soft else np.zeros((0, 3))
+    skipped = int(np.sum(frames[:, 1] == 1)) if soft and sensing.skip_static else 0
     return TrialResult(cfg, arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3], arr[:, 4], engaged,
                        world.protective_stop.count > 0, metrics, metrics_release,
                        {'wall_s': wall, 'cpu_s': time.process_time() - cpu0,
                         'sensing_s': t_sense, 'sim_s': sim_s, 'real_time_factor': sim_s / wall,
                         'release_force_N': release_force,
-                        'frames_rendered': int(np.sum(frames[:, 1] == 0)),
-                        'frames_skipped': int(np.sum(frames[:, 1] == 1)),
+                        'frames_rendered': len(frames) - skipped, 'frames_skipped': skipped,
                         'fail_safe_trips': controller.watchdog.trips},
                        true_depth=arr[:, 6], settled=settled, frames=frames)
+
+
+def reaction_limit(result: TrialResult) -> Dict[str, float]:
+    """How close the reactive time comes to the physical limit of the sensing (soft link).
+
+    The TacLink reports a contact once the skin's depth reaches the loading threshold d_on
+    (5 mm, ``contact_on_threshold_m``); the link presses into the fixture at its impact speed
+    v = qd_1 l_f (the joint-1 speed at the onset times the 0.5 m moment arm). So no sensor with
+    that threshold can react sooner than d_on / v after the first touch, or
+    (d_on - d(t_on)) / v after the collision onset t_on (the gauge's first 0.05 N, when the
+    skin is already pressed by d(t_on)). ``ideal_sensor_ms`` is the same measured in the trial:
+    the time from t_on until the sim's true depth reaches d_on (the reactive time of an
+    instantaneous sensor); the reactive time adds the wait for the next camera frame, the
+    processing latency and the control period. NaN where undefined (stiff link, no reaction).
+    """
+    nan = math.nan
+    out = {'impact_speed_mm_s': nan, 'threshold_depth_mm': nan, 'depth_at_onset_mm': nan,
+           'depth_at_reaction_mm': nan, 'limit_from_touch_ms': nan, 'limit_from_onset_ms': nan,
+           'ideal_sensor_ms': nan, 'reactive_time_ms': nan}
+    m = result.metrics
+    if result.config.link != 'soft' or not (m.collided and m.reacted):
+        return out
+    d_on = taclink_settings().contact_on_threshold_m
+    i_on = int(np.flatnonzero(result.t == m.onset_time)[0])
+    i_react = int(np.flatnonzero(result.t == m.reaction_start_time)[0])
+    speed = abs(float(result.actual_velocity[i_on])) * MOMENT_ARM_M
+    depth = result.true_depth
+    reached = np.flatnonzero(depth[i_on:] >= d_on)
+    out.update(impact_speed_mm_s=1e3 * speed, threshold_depth_mm=1e3 * d_on,
+               depth_at_onset_mm=1e3 * float(depth[i_on]),
+               depth_at_reaction_mm=1e3 * float(depth[i_react]),
+               limit_from_touch_ms=1e3 * d_on / speed if speed > 0.0 else nan,
+               limit_from_onset_ms=(1e3 * (d_on - float(depth[i_on])) / speed
+                                    if speed > 0.0 else nan),
+               ideal_sensor_ms=(1e3 * float(result.t[i_on + reached[0]] - m.onset_time)
+                                if reached.size else nan),
+               reactive_time_ms=1e3 * m.reactive_time)
+    return out
 
 
 def trial_summary(result: TrialResult) -> Dict[str, float]:

@@ -19,7 +19,8 @@ from typing import Callable, Dict, List, Optional, Sequence
 import numpy as np
 
 from tactile_arm.experiments.collision import (
-    match_observer_threshold, run_trial, TrialConfig, TrialResult)
+    batch_world, controller_values, match_observer_threshold, reaction_limit, run_trial,
+    taclink_settings, TrialConfig, TrialResult)
 from tactile_arm.metrics.collision import aggregate
 
 # Paper 001, Table I (soft reactive, c = 5): speed -> (reactive ms, recovery ms, peak N), mean/std
@@ -40,10 +41,17 @@ class Condition:
     strategy: str
     speed: float
     damping: float = 5.0
+    camera_rate_hz: Optional[float] = None      # None: the base trial's
+    sensing_latency_s: Optional[float] = None   # None: the base trial's
 
     def trial(self, seed: int, base: TrialConfig) -> TrialConfig:
-        return replace(base, link=self.link, strategy=self.strategy, speed=self.speed,
-                       damping=self.damping, seed=seed)
+        cfg = replace(base, link=self.link, strategy=self.strategy, speed=self.speed,
+                      damping=self.damping, seed=seed)
+        if self.camera_rate_hz is not None:
+            cfg = replace(cfg, camera_rate_hz=self.camera_rate_hz)
+        if self.sensing_latency_s is not None:
+            cfg = replace(cfg, sensing_latency_s=self.sensing_latency_s)
+        return cfg
 
 
 def table1() -> List[Condition]:
@@ -63,9 +71,21 @@ def compare() -> List[Condition]:
             for strategy in ('stop', 'reactive') for s in (0.1, 0.2, 0.3, 0.4)]
 
 
+CAMERA_RATES_HZ = (100.0, 500.0)
+SENSING_LATENCIES_S = (0.01, 0.002)
+
+
+def camera_rate(rates: Sequence[float] = CAMERA_RATES_HZ,
+                latencies: Sequence[float] = SENSING_LATENCIES_S) -> List[Condition]:
+    """Table I's conditions with the camera at each rate and each processing latency (the
+    10 ms of the 100 Hz pipeline; 2 ms: one frame of a 500 Hz pipeline that keeps up)."""
+    return [Condition('soft', 'reactive', s, camera_rate_hz=float(r), sensing_latency_s=float(l))
+            for r in rates for l in latencies for s in (0.1, 0.2, 0.3, 0.4)]
+
+
 SWEEPS: Dict[str, Callable[[], List[Condition]]] = {
     'table1': table1, 'damping-sweep': damping_sweep, 'speed-sweep': speed_sweep,
-    'compare': compare,
+    'compare': compare, 'camera-rate': camera_rate,
 }
 
 
@@ -73,13 +93,30 @@ def _run(cfg: TrialConfig) -> TrialResult:
     return run_trial(cfg)
 
 
+def warm_up(conditions: Sequence[Condition], base: TrialConfig) -> None:
+    """Compile the batch models and read the settings files once, in this process, so that
+    forked workers inherit them instead of each doing it again."""
+    taclink_settings()
+    for link in sorted({c.link for c in conditions}):
+        cfg = replace(base, link=link)
+        batch_world(cfg)
+        controller_values(cfg)
+
+
 def run_sweep(conditions: Sequence[Condition], trials: int, base: TrialConfig,
               workers: int = 2, progress: bool = True) -> Dict[str, object]:
-    """Run every condition's trials; returns {'rows': [...], 'results': {...}, 'timing': ...}."""
+    """Run every condition's trials; returns {'rows': [...], 'results': {...}, 'timing': ...}.
+
+    Timing: ``wall_s`` of the whole sweep; ``nominal_sim_s`` the trials' ``duration`` summed
+    (what a trial stands for: a trial that ended once settled has the metrics of its
+    full-length run); ``sim_s`` the sim time actually stepped; ``cpu_s`` the trials' own CPU
+    time summed; ``real_time_factor`` = nominal_sim_s / wall_s.
+    """
     jobs = [(ci, seed, c.trial(seed, base)) for ci, c in enumerate(conditions)
             for seed in range(trials)]
     results: Dict[int, List[TrialResult]] = {i: [] for i in range(len(conditions))}
     start = time.perf_counter()
+    warm_up(conditions, base)
     done = 0
     ctx = multiprocessing.get_context('fork')
     if workers > 1:
@@ -97,10 +134,17 @@ def run_sweep(conditions: Sequence[Condition], trials: int, base: TrialConfig,
             if progress:
                 _progress(done, len(jobs), start)
     wall = time.perf_counter() - start
-    sim_time = sum(r.config.duration for rs in results.values() for r in rs)
+    every = [r for rs in results.values() for r in rs]
+    nominal = sum(r.config.duration for r in every)
+    sim_time = sum(r.timings['sim_s'] for r in every)
     rows = [condition_row(conditions[i], results[i]) for i in range(len(conditions))]
     return {'rows': rows, 'results': results,
-            'timing': {'wall_s': wall, 'sim_s': sim_time, 'real_time_factor': sim_time / wall,
+            'timing': {'wall_s': wall, 'nominal_sim_s': nominal, 'sim_s': sim_time,
+                       'cpu_s': sum(r.timings['cpu_s'] for r in every),
+                       'real_time_factor': nominal / wall, 'simulated_per_wall': sim_time / wall,
+                       'settled_trials': sum(r.settled for r in every),
+                       'frames_rendered': sum(r.timings.get('frames_rendered', 0) for r in every),
+                       'frames_skipped': sum(r.timings.get('frames_skipped', 0) for r in every),
                        'workers': workers, 'trials': len(jobs)}}
 
 
@@ -138,9 +182,11 @@ def condition_row(cond: Condition, results: Sequence[TrialResult]) -> Dict[str, 
     ms = [r.metrics for r in results]
     stopped = [r.protective_stop for r in results]
     peaks = [m.peak_impact_force for m, s in zip(ms, stopped) if not s]
-    return {
+    first = results[0].config if results else TrialConfig()
+    row = {
         'speed_rad_s': cond.speed, 'damping': cond.damping, 'link': cond.link,
         'strategy': cond.strategy, 'trials': len(results),
+        'camera_rate_hz': first.camera_rate_hz, 'sensing_latency_s': first.sensing_latency_s,
         'protective_stop': bool(any(stopped)),
         'protective_stop_trials': int(sum(stopped)),
         'reactive_time_ms': stat([m.reactive_time for m in ms], 1e3),
@@ -149,7 +195,15 @@ def condition_row(cond: Condition, results: Sequence[TrialResult]) -> Dict[str, 
                                         if r.metrics_release is not None], 1e3),
         'peak_force_N': stat(peaks),
         'recovered_trials': int(sum(m.recovered for m in ms)),
+        'settled_trials': int(sum(r.settled for r in results)),
+        'sim_s': stat([r.timings['sim_s'] for r in results]),
     }
+    if cond.link == 'soft':
+        limits = [reaction_limit(r) for r in results]
+        for key in ('impact_speed_mm_s', 'depth_at_onset_mm', 'depth_at_reaction_mm',
+                    'limit_from_touch_ms', 'limit_from_onset_ms', 'ideal_sensor_ms'):
+            row[key] = stat([lim[key] for lim in limits])
+    return row
 
 
 def _fmt(stat: Dict[str, Optional[float]], digits: int = 1) -> str:
@@ -163,14 +217,36 @@ def _fmt(stat: Dict[str, Optional[float]], digits: int = 1) -> str:
 def report_markdown(name: str, sweep: Dict[str, object], base: TrialConfig) -> str:
     rows = sweep['rows']
     timing = sweep['timing']
+    nominal = timing.get('nominal_sim_s', timing['sim_s'])
+    ended = (f' (trials end once settled: {timing["sim_s"]:.1f} s simulated, '
+             f'{timing.get("settled_trials", 0)}/{timing["trials"]} settled before '
+             f'{base.duration:g} s)' if base.end_when_settled else '')
+    cpu = f', {timing["cpu_s"]:.1f} s CPU in the trials' if 'cpu_s' in timing else ''
     lines = [f'# tactile-arm experiment {name}', '',
-             f'{timing["trials"]} trials, {timing["sim_s"]:.1f} s of sim time in '
-             f'{timing["wall_s"]:.1f} s wall ({timing["real_time_factor"]:.2f}x real time, '
-             f'{timing["workers"]} workers). Trial set-up: {base.duration} s per trial, control '
+             f'{timing["trials"]} trials of {base.duration:g} s, {nominal:.1f} s of sim time'
+             f'{ended} in {timing["wall_s"]:.1f} s wall: {timing["real_time_factor"]:.2f}x real '
+             f'time with {timing["workers"]} workers{cpu}. Trial set-up: control '
              f'{base.control_rate_hz:g} Hz, camera {base.camera_rate_hz:g} Hz, sensing latency '
              f'{base.sensing_latency_s * 1e3:g} ms, eps_c {_eps_c(base):.3g} N, '
-             f'M = {base.inertia}.', '']
-    if name in ('table1', 'speed-sweep'):
+             f'M = {base.inertia}, C = {base.damping} unless the row says.', '']
+    if name == 'camera-rate':
+        lines += ['| speed (rad/s) | camera (Hz) | latency (ms) | reactive time (ms) | ideal '
+                  'sensor (ms) | (d_on - d(t_on)) / v (ms) | d_on / v (ms) | v (mm/s) | depth '
+                  'at onset / at reaction (mm) | peak force (N) |',
+                  '|---|---|---|---|---|---|---|---|---|---|']
+        for r in rows:
+            lines.append(
+                f'| {r["speed_rad_s"]} | {r["camera_rate_hz"]:g} | '
+                f'{r["sensing_latency_s"] * 1e3:g} | {_fmt(r["reactive_time_ms"])} | '
+                f'{_fmt(r["ideal_sensor_ms"])} | {_fmt(r["limit_from_onset_ms"])} | '
+                f'{_fmt(r["limit_from_touch_ms"])} | {_fmt(r["impact_speed_mm_s"])} | '
+                f'{_fmt(r["depth_at_onset_mm"], 2)} / {_fmt(r["depth_at_reaction_mm"], 2)} | '
+                f'{_fmt(r["peak_force_N"], 2)} |')
+        lines += ['', 'd_on: the TacLink\'s loading threshold (contact_on_threshold_m); v: the '
+                  'link\'s speed at the contact point at the onset (joint-1 speed x l_f = '
+                  '0.5 m); t_on: the gauge\'s first 0.05 N. Ideal sensor: t_on to the sim\'s '
+                  'true depth reaching d_on (measured at the 500 Hz control steps).']
+    elif name in ('table1', 'speed-sweep'):
         lines += ['| speed (rad/s) | reactive time (ms) sim | paper | recovery time (ms) sim '
                   '(to 0.05 N / to the release force) | paper | peak force (N) sim | paper |',
                   '|---|---|---|---|---|---|---|']
@@ -183,12 +259,14 @@ def report_markdown(name: str, sweep: Dict[str, object], base: TrialConfig) -> s
                          f'{_fmt(r["peak_force_N"], 2)} | {pr[2]} |')
     else:
         lines += ['| link | strategy | speed (rad/s) | damping | reactive time (ms) | '
-                  'recovery time (ms) | peak force (N) | protective stop |',
+                  'recovery time (ms) (to 0.05 N / to the release force) | peak force (N) | '
+                  'protective stop |',
                   '|---|---|---|---|---|---|---|---|']
         for r in rows:
             lines.append(f'| {r["link"]} | {r["strategy"]} | {r["speed_rad_s"]} | '
                          f'{r["damping"]} | {_fmt(r["reactive_time_ms"])} | '
-                         f'{_fmt(r["recovery_time_ms"])} | {_fmt(r["peak_force_N"], 2)} | '
+                         f'{_fmt(r["recovery_time_ms"])} / '
+                         f'{_fmt(r["recovery_to_release_ms"])} | {_fmt(r["peak_force_N"], 2)} | '
                          f'{r["protective_stop_trials"]}/{r["trials"]} |')
     if 'observer' in sweep:
         o = sweep['observer']
@@ -268,6 +346,84 @@ def plot_bars(rows: Sequence[Dict[str, object]], path: Path) -> None:
     plt.close(fig)
 
 
+# the swept parameter of Fig. 6a / 6b and its label
+SWEPT = {'damping-sweep': ('damping', 'damping c (N m s/rad), 0.2 rad/s'),
+         'speed-sweep': ('speed_rad_s', 'pre-contact speed (rad/s), c = 5')}
+
+
+def plot_sweep(name: str, results: Dict[int, List[TrialResult]],
+               conditions: Sequence[Condition], rows: Sequence[Dict[str, object]],
+               path: Path) -> None:
+    """Fig. 6-like: the gauge force over time for each value of the swept parameter (trial 0),
+    and the metrics against it (mean ± std over the trials)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    key, label = SWEPT[name]
+    fig = plt.figure(figsize=(10, 7))
+    ax_f = fig.add_subplot(2, 1, 1)
+    for i, cond in enumerate(conditions):
+        r = results[i][0]
+        t_on = r.metrics.onset_time if r.metrics.collided else 0.0
+        value = f'c = {cond.damping:g}' if key == 'damping' else f'{cond.speed:g} rad/s'
+        ax_f.plot(r.t - t_on, r.gauge_force, label=value)
+    ax_f.set_xlabel('time from the collision onset (s)')
+    ax_f.set_ylabel('gauge force (N)')
+    ax_f.set_xlim(-0.05, None)
+    ax_f.legend(fontsize=7)
+    x = [r[key] for r in rows]
+    panels = (('peak_force_N', 'peak impact force (N)'),
+              ('recovery_to_release_ms', 'recovery to the release force (ms)'),
+              ('reactive_time_ms', 'reactive time (ms)'))
+    for j, (metric, ylabel) in enumerate(panels):
+        ax = fig.add_subplot(2, 3, 4 + j)
+        means = [r[metric]['mean'] if r[metric]['mean'] is not None else np.nan for r in rows]
+        stds = [r[metric]['std'] or 0.0 for r in rows]
+        ax.errorbar(x, means, yerr=stds, marker='o', capsize=3, label='sim')
+        if name == 'speed-sweep':
+            index = {'peak_force_N': 2, 'recovery_to_release_ms': 1, 'reactive_time_ms': 0}
+            px = sorted(PAPER_TABLE1)
+            ax.errorbar(px, [PAPER_TABLE1[v][index[metric]][0] for v in px],
+                        yerr=[PAPER_TABLE1[v][index[metric]][1] for v in px], marker='s',
+                        capsize=3, linestyle='--', label='paper, Table I')
+            ax.legend(fontsize=7)
+        ax.set_xlabel(label, fontsize=8)
+        ax.set_ylabel(ylabel, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_camera_rate(rows: Sequence[Dict[str, object]], path: Path) -> None:
+    """Reactive time against the impact speed at each camera rate and latency, with the
+    physical limit of the 5 mm threshold (d_on - d(t_on)) / v and the ideal sensor."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(8, 5))
+    variants = sorted({(r['camera_rate_hz'], r['sensing_latency_s']) for r in rows})
+    for rate, latency in variants:
+        sel = [r for r in rows if (r['camera_rate_hz'], r['sensing_latency_s']) == (rate, latency)]
+        ax.errorbar([r['speed_rad_s'] for r in sel], [r['reactive_time_ms']['mean'] for r in sel],
+                    yerr=[r['reactive_time_ms']['std'] or 0.0 for r in sel], marker='o',
+                    capsize=3, label=f'reactive time, camera {rate:g} Hz, latency '
+                                     f'{latency * 1e3:g} ms')
+    ref = [r for r in rows if (r['camera_rate_hz'], r['sensing_latency_s']) == variants[0]]
+    speeds = [r['speed_rad_s'] for r in ref]
+    ax.plot(speeds, [r['ideal_sensor_ms']['mean'] for r in ref], 'k-', lw=2,
+            label='ideal sensor (true depth reaches 5 mm)')
+    ax.plot(speeds, [r['limit_from_onset_ms']['mean'] for r in ref], 'k--',
+            label='(d_on - d(t_on)) / v')
+    ax.plot(speeds, [r['limit_from_touch_ms']['mean'] for r in ref], 'k:', label='d_on / v')
+    ax.set_xlabel('pre-contact speed (rad/s)')
+    ax.set_ylabel('time from the collision onset (ms)')
+    ax.set_ylim(0, None)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def write_outputs(name: str, sweep: Dict[str, object], conditions: Sequence[Condition],
                   base: TrialConfig, json_path: Optional[str], out_dir: Optional[str]) -> None:
     doc = {'experiment': name, 'rows': sweep['rows'], 'timing': sweep['timing'],
@@ -279,10 +435,16 @@ def write_outputs(name: str, sweep: Dict[str, object], conditions: Sequence[Cond
     if out_dir:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        (out / f'{name}.md').write_text(report_markdown(name, sweep, base))
-        (out / f'{name}.json').write_text(json.dumps(doc, indent=2, default=_json_default))
-        plot_trials(sweep['results'], conditions, out / f'{name}_time.png')
-        plot_bars(sweep['rows'], out / f'{name}_peaks.png')
+        stem = name.replace('-', '_')
+        (out / f'{stem}.md').write_text(report_markdown(name, sweep, base))
+        (out / f'{stem}.json').write_text(json.dumps(doc, indent=2, default=_json_default))
+        if name in SWEPT:
+            plot_sweep(name, sweep['results'], conditions, sweep['rows'], out / f'{stem}.png')
+        elif name == 'camera-rate':
+            plot_camera_rate(sweep['rows'], out / f'{stem}.png')
+        else:
+            plot_trials(sweep['results'], conditions, out / f'{stem}_time.png')
+            plot_bars(sweep['rows'], out / f'{stem}_peaks.png')
 
 
 def _json_default(obj):
