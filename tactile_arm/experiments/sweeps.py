@@ -252,7 +252,8 @@ def report_markdown(name: str, sweep: Dict[str, object], base: TrialConfig) -> s
                   '|---|---|---|---|---|---|---|']
         for r in rows:
             p = PAPER_TABLE1.get(r['speed_rad_s'])
-            pr = [f'{a:.1f} ± {b:.1f}' for a, b in p] if p else ['—'] * 3
+            pr = ([f'{p[0][0]:.1f} ± {p[0][1]:.1f}', f'{p[1][0]:.1f} ± {p[1][1]:.1f}',
+                   f'{p[2][0]:.2f} ± {p[2][1]:.2f}'] if p else ['—'] * 3)
             lines.append(f'| {r["speed_rad_s"]} | {_fmt(r["reactive_time_ms"])} | {pr[0]} | '
                          f'{_fmt(r["recovery_time_ms"])} / '
                          f'{_fmt(r["recovery_to_release_ms"])} | {pr[1]} | '

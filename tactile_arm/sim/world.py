@@ -201,8 +201,12 @@ def _merge_fixed_nodes(text: str, prefix: str, n_nodes: int, active: set
     parent_name = model.body(parent).name
     full = (inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2],
             inertia[1, 2])
-    inertial = (f'<inertial pos="{" ".join(f"{float(v):.17g}" for v in com)}" '
-                f'mass="{total:.17g}" fullinertia="{" ".join(f"{float(v):.17g}" for v in full)}"/>')
+
+    def numbers(values) -> str:
+        return ' '.join(f'{float(v):.17g}' for v in values)
+
+    inertial = (f'<inertial pos="{numbers(com)}" mass="{total:.17g}" '
+                f'fullinertia="{numbers(full)}"/>')
     head = re.search(rf'<body name="{parent_name}"[^>]*>', text)
     found = re.compile(r'<inertial[^>]*/>').search(text, head.end())
     if found is None or text.find('<body', head.end(), found.start()) >= 0:
