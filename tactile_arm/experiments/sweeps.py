@@ -1,4 +1,5 @@
-"""The paper's collision experiments (Table I, Fig. 6a/6b, Fig. 8) as batch sweeps.
+"""The paper's collision experiments (Table I, Fig. 6a/6b, Fig. 8) as batch sweeps, and
+Table I at other camera rates and processing latencies (``camera-rate``).
 
 Each sweep is a list of conditions; each condition runs ``trials`` trials with different camera
 noise seeds (``run_trial``), in parallel worker processes, and is reported as a row with the
@@ -79,8 +80,9 @@ def camera_rate(rates: Sequence[float] = CAMERA_RATES_HZ,
                 latencies: Sequence[float] = SENSING_LATENCIES_S) -> List[Condition]:
     """Table I's conditions with the camera at each rate and each processing latency (the
     10 ms of the 100 Hz pipeline; 2 ms: one frame of a 500 Hz pipeline that keeps up)."""
-    return [Condition('soft', 'reactive', s, camera_rate_hz=float(r), sensing_latency_s=float(l))
-            for r in rates for l in latencies for s in (0.1, 0.2, 0.3, 0.4)]
+    return [Condition('soft', 'reactive', s, camera_rate_hz=float(rate),
+                      sensing_latency_s=float(latency))
+            for rate in rates for latency in latencies for s in (0.1, 0.2, 0.3, 0.4)]
 
 
 SWEEPS: Dict[str, Callable[[], List[Condition]]] = {
