@@ -22,6 +22,7 @@ import time
 from typing import Dict, List
 
 COMMAND = 'bag'
+SUBSCRIPTION_DEPTH = 10000        # as tactile_arm.ros.bag_recorder (not imported: it needs rclpy)
 BENCH_TOPICS = ('/joint_states', '/joint_torques', '/taclink/cam0/image_raw',
                 '/taclink/cam1/image_raw')     # and bench_publisher.GRAPH_TOPICS
 
@@ -91,8 +92,9 @@ def _add_record(sub) -> None:
                    help='with -a: leave out topics whose name matches')
     r.add_argument('--include-hidden-topics', action='store_true',
                    help='with -a: also record hidden topics (a name part starting with _)')
-    r.add_argument('--queue-depth', type=int, default=1000, metavar='N',
-                   help='messages queued per topic while the recorder is busy (default 1000)')
+    r.add_argument('--queue-depth', type=int, default=SUBSCRIPTION_DEPTH, metavar='N',
+                   help='messages queued per topic while the recorder is busy (default '
+                   f'{SUBSCRIPTION_DEPTH}: 10 s at 1 kHz)')
     r.add_argument('--flush-period', type=float, default=0.5, metavar='S',
                    help='hand the open chunk to the OS at least this often; a SIGKILL loses '
                    'at most this much data (default 0.5)')
@@ -137,9 +139,10 @@ def register_bench(bsub) -> None:
     b.add_argument('--compression', nargs='+', choices=('none', 'zstd', 'lz4'),
                    default=['none', 'zstd'], help='runs to make (default: none zstd)')
     b.add_argument('--domain-id', type=int, default=0,
-                   help='ROS_DOMAIN_ID for the run (default: a random one in 101..200)')
-    b.add_argument('--queue-depth', type=int, default=1000, metavar='N',
-                   help='the recorder\'s --queue-depth (default 1000)')
+                   help='ROS_DOMAIN_ID for the run (default: a random one in 215..232, outside '
+                   'the 1..200 the test suite uses, so that no other graph publishes into it)')
+    b.add_argument('--queue-depth', type=int, default=SUBSCRIPTION_DEPTH, metavar='N',
+                   help=f'the recorder\'s --queue-depth (default {SUBSCRIPTION_DEPTH})')
     b.add_argument('--publisher-depth', type=int, default=0, metavar='N',
                    help='one queue depth for the publishers (default 0: the graph\'s, one '
                    'second of each stream: 1000 at 1 kHz, 100 for the images)')
@@ -486,9 +489,11 @@ def _bench_run(compression: str, duration: float, work: Path, env: Dict[str, str
 def bench_bag(args) -> int:
     from tactile_arm.cli.env import child_env
     env = child_env()
-    env['ROS_DOMAIN_ID'] = str(args.domain_id or random.randrange(101, 201))
+    env['ROS_DOMAIN_ID'] = str(args.domain_id or random.randrange(215, 233))
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     runs = []
+    if args.keep:
+        Path(args.keep).mkdir(parents=True, exist_ok=True)
     for compression in args.compression:
         work = Path(tempfile.mkdtemp(prefix='tactile_arm_bench_bag_',
                                      dir=args.keep or None))
@@ -518,5 +523,11 @@ def bench_bag(args) -> int:
         with open(args.json, 'w') as stream:
             json.dump({'runs': runs, 'domain_id': int(env['ROS_DOMAIN_ID'])}, stream, indent=2)
     lost = sum(c['lost'] for run in runs for c in run['topics'].values())
+    foreign = sorted({t for run in runs for t, c in run['topics'].items() if c['lost'] < 0})
+    if foreign:
+        print(f'bench bag: more recorded than published on {", ".join(foreign)}: another '
+              f'graph publishes on ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}; the run is not valid '
+              '(give --domain-id)', file=sys.stderr)
+        return 1
     return 0 if lost == 0 else 1
 

@@ -15,3 +15,10 @@ def test_for_rate_keeps_a_second_of_the_stream_and_the_policies():
     assert q.reliability == ReliabilityPolicy.RELIABLE
     assert q.durability == DurabilityPolicy.TRANSIENT_LOCAL and q.history == LATCHED.history
     assert for_rate(STREAM, 1000.0).reliability == STREAM.reliability
+
+
+def test_the_recorder_default_depth_is_one_constant():
+    from tactile_arm.cli import bag as bag_cli
+    from tactile_arm.ros import bag_recorder
+    assert bag_cli.SUBSCRIPTION_DEPTH == bag_recorder.SUBSCRIPTION_DEPTH == 10000
+    assert bag_recorder.RecorderOptions(directory='x').depth == 10000
