@@ -62,12 +62,7 @@ def binarise(image: np.ndarray, config: DetectorConfig) -> np.ndarray:
 
     The share of the brightest pixel around (``local_peak_fraction``) splits touching blobs.
     """
-    if config.local_peak_fraction <= 0.0:
-        return cv2.threshold(image, config.threshold, 255, cv2.THRESH_BINARY)[1]
-    local_max = cv2.dilate(image, _window(config.local_window))
-    level = cv2.max(cv2.convertScaleAbs(local_max, alpha=config.local_peak_fraction),
-                    float(config.threshold))
-    return cv2.compare(image, level, cv2.CMP_GT)
+    return MarkerDetector(config).binarise(image)
 
 
 _WINDOWS: dict = {}
@@ -77,6 +72,113 @@ def _window(size: int) -> np.ndarray:
     if size not in _WINDOWS:
         _WINDOWS[size] = cv2.getStructuringElement(cv2.MORPH_RECT, (size, size))
     return _WINDOWS[size]
+
+
+class MarkerDetector:
+    """Binarise, label and take the sub-pixel intensity centroids of marker images.
+
+    Keeps what does not change from frame to frame (the buffers of a layout of regions of
+    interest), so a stream of frame pairs allocates nothing per frame. Each image is
+    binarised where it lies (no copy of its grey levels); the binary ROIs are stacked on one
+    canvas, separated by dark rows wider than the local window, so the labelling and the
+    moments run once for all of them. Not shared between threads.
+    """
+
+    def __init__(self, config: Optional[DetectorConfig] = None) -> None:
+        self.config = config or DetectorConfig()
+        self._kernel = _window(self.config.local_window)
+        self._layout: Optional[tuple] = None
+
+    def binarise(self, image: np.ndarray, out: Optional[np.ndarray] = None,
+                 scratch: Optional[np.ndarray] = None) -> np.ndarray:
+        """255 where a pixel is brighter than the threshold and than the local share.
+
+        ``out`` and ``scratch`` (the image's shape, uint8) receive the result and the local
+        levels when given.
+        """
+        c = self.config
+        if c.local_peak_fraction <= 0.0:
+            return cv2.threshold(image, c.threshold, 255, cv2.THRESH_BINARY, dst=out)[1]
+        level = cv2.dilate(image, self._kernel, dst=scratch)
+        level = cv2.convertScaleAbs(level, dst=level, alpha=c.local_peak_fraction)
+        level = cv2.max(level, float(c.threshold), dst=level)
+        return cv2.compare(image, level, cv2.CMP_GT, dst=out)
+
+    def _buffers(self, shapes: Tuple[Tuple[int, int], ...]) -> tuple:
+        """The zeroed binary canvas for views of these shapes, each view's top row and a
+        scratch buffer per view. Outside the views the canvas stays zero (each view is
+        only ever written at its own place)."""
+        if self._layout is None or self._layout[0] != shapes:
+            gap = self.config.local_window // 2 + 2
+            width = max(w for _, w in shapes)
+            starts = [0]
+            for h, _ in shapes:
+                starts.append(starts[-1] + h + gap)
+            canvas = np.zeros((starts[-1] - gap, width), np.uint8)
+            scratch = [np.empty(shape, np.uint8) for shape in shapes]
+            self._layout = (shapes, canvas, starts, scratch)
+        return self._layout[1:]
+
+    def detect_many(self, images: Sequence[np.ndarray],
+                    rois: Optional[Sequence[Optional[Tuple[int, int, int, int]]]] = None
+                    ) -> Tuple[Blobs, ...]:
+        """Blobs of several mono8 images in one pass; centroids in full-image pixels."""
+        c = self.config
+        rois = list(rois) if rois is not None else [None] * len(images)
+        views = []
+        for image, roi in zip(images, rois):
+            x0, y0, x1, y1 = roi if roi is not None else (0, 0, image.shape[1], image.shape[0])
+            views.append((image[y0:y1, x0:x1], x0, y0))
+        canvas, starts, scratch = self._buffers(tuple(v.shape for v, _, _ in views))
+        bright = []
+        for (v, _, _), top, buf in zip(views, starts, scratch):
+            slot = canvas[top:top + v.shape[0], :v.shape[1]]
+            self.binarise(v, out=slot, scratch=buf)
+            bright.append(cv2.countNonZero(slot))
+        points = cv2.findNonZero(canvas) if sum(bright) else None
+        if points is None:
+            return tuple(Blobs(np.zeros((0, 2)), np.zeros(0, dtype=np.int64), 0)
+                         for _ in views)
+        count, labels = cv2.connectedComponents(canvas, connectivity=c.connectivity,
+                                                ltype=cv2.CV_16U)
+        points = points.reshape(-1, 2)
+        x = points[:, 0]
+        y = points[:, 1]
+        lab = labels.ravel().take(y * canvas.shape[1] + x)
+        # Grey levels of the bright pixels, from each image where it lies (points come in
+        # raster order: view by view), minus the background: the moments' weights.
+        ends = np.searchsorted(y, starts[1:-1]).tolist() + [y.size]
+        grey = []
+        first = 0
+        for (image, (v, x0, y0)), top, last in zip(zip(images, views), starts, ends):
+            flat = (y[first:last] + (y0 - top)) * image.shape[1] + (x[first:last] + x0)
+            grey.append(np.ravel(image).take(flat))
+            first = last
+        weight = (grey[0] if len(grey) == 1 else np.concatenate(grey)) - c.background
+        area = np.bincount(lab, minlength=count)
+        sw = np.bincount(lab, weights=weight, minlength=count)
+        sx = np.bincount(lab, weights=weight * x, minlength=count)
+        sy = np.bincount(lab, weights=weight * y, minlength=count)
+        keep = (area >= c.min_area) & (area <= c.max_area)
+        keep[0] = False
+        sw = sw[keep]
+        cx = sx[keep] / sw
+        cy = sy[keep] / sw
+        areas = area[keep]
+        if len(views) == 1:
+            centroids = np.empty((cx.size, 2))
+            centroids[:, 0] = cx + views[0][1]
+            centroids[:, 1] = cy + views[0][2]
+            return (Blobs(centroids, areas, int(bright[0])),)
+        which = np.searchsorted(np.array(starts[1:-1]), cy, side='right')
+        result = []
+        for i, (_, x0, y0) in enumerate(views):
+            mine = which == i
+            centroids = np.empty((int(mine.sum()), 2))
+            centroids[:, 0] = cx[mine] + x0
+            centroids[:, 1] = cy[mine] - starts[i] + y0
+            result.append(Blobs(centroids, areas[mine], int(bright[i])))
+        return tuple(result)
 
 
 def detect_markers(image: np.ndarray, config: Optional[DetectorConfig] = None,
@@ -95,55 +197,10 @@ def detect_markers_many(images: Sequence[np.ndarray], config: Optional[DetectorC
     """Detect the markers of several images in one pass.
 
     Their regions of interest are stacked on one canvas, separated by dark rows wider than
-    the local window, so every OpenCV and numpy step runs once for all of them.
+    the local window, so every OpenCV and numpy step runs once for all of them (a stream
+    keeps one ``MarkerDetector`` instead).
     """
-    config = config or DetectorConfig()
-    rois = list(rois) if rois is not None else [None] * len(images)
-    views = []
-    for image, roi in zip(images, rois):
-        x0, y0, x1, y1 = roi if roi is not None else (0, 0, image.shape[1], image.shape[0])
-        views.append((image[y0:y1, x0:x1], x0, y0))
-    gap = config.local_window // 2 + 2
-    width = max(v.shape[1] for v, _, _ in views)
-    starts = [0]
-    for v, _, _ in views:
-        starts.append(starts[-1] + v.shape[0] + gap)
-    canvas = np.zeros((starts[-1] - gap, width), np.uint8)
-    for (v, _, _), top in zip(views, starts):
-        canvas[top:top + v.shape[0], :v.shape[1]] = v
-    binary = binarise(canvas, config)
-    bright = [cv2.countNonZero(binary[top:top + v.shape[0]])
-              for (v, _, _), top in zip(views, starts)]
-    points = cv2.findNonZero(binary)
-    if points is None:
-        return tuple(Blobs(np.zeros((0, 2)), np.zeros(0, dtype=np.int64), 0) for _ in views)
-    count, labels = cv2.connectedComponents(binary, connectivity=config.connectivity,
-                                            ltype=cv2.CV_16U)
-    points = points.reshape(-1, 2)
-    x = points[:, 0]
-    y = points[:, 1]
-    flat = y * width + x
-    lab = labels.ravel().take(flat)
-    weight = canvas.ravel().take(flat) - config.background
-    area = np.bincount(lab, minlength=count)
-    sw = np.bincount(lab, weights=weight, minlength=count)
-    sx = np.bincount(lab, weights=weight * x, minlength=count)
-    sy = np.bincount(lab, weights=weight * y, minlength=count)
-    keep = (area >= config.min_area) & (area <= config.max_area)
-    keep[0] = False
-    sw = sw[keep]
-    cx = sx[keep] / sw
-    cy = sy[keep] / sw
-    which = np.searchsorted(np.array(starts[1:-1]), cy, side='right')
-    areas = area[keep]
-    result = []
-    for i, (_, x0, y0) in enumerate(views):
-        mine = which == i
-        centroids = np.empty((int(mine.sum()), 2))
-        centroids[:, 0] = cx[mine] + x0
-        centroids[:, 1] = cy[mine] - starts[i] + y0
-        result.append(Blobs(centroids, areas[mine], int(bright[i])))
-    return tuple(result)
+    return MarkerDetector(config).detect_many(images, rois)
 
 
 def match_to_reference(centroids: np.ndarray, reference: np.ndarray, gate_px: float

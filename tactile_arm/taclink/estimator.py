@@ -28,7 +28,7 @@ import numpy as np
 
 from tactile_arm.taclink.camera import FisheyeCamera, taclink_cameras
 from tactile_arm.taclink.contacts import ALPHA_F, Contact, ContactConfig, ContactExtractor
-from tactile_arm.taclink.detector import Blobs, detect_markers_many, DetectorConfig
+from tactile_arm.taclink.detector import Blobs, DetectorConfig, MarkerDetector
 from tactile_arm.taclink.geometry import BarrelGeometry
 from tactile_arm.taclink.inverse import GeometricInverse, InverseConfig
 from tactile_arm.taclink.renderer import ENCODING
@@ -193,6 +193,7 @@ class TacLinkEstimator:
         self.cameras = tuple(cameras) if cameras is not None else taclink_cameras(self.geometry)
         self.config = config or EstimatorConfig()
         self.detector_config = detector_config or DetectorConfig()
+        self._detector = MarkerDetector(self.detector_config)
         if depth_model is None:
             depth_model = GeometricInverse(self.geometry, self.cameras, self.config.inverse)
         self.depth_model = depth_model
@@ -243,8 +244,8 @@ class TacLinkEstimator:
                                           f'image identical to the previous '
                                           f'{self._frozen[i].repeats} frames'))
             good.append(i)
-        found = detect_markers_many([images[i] for i in good], self.detector_config,
-                                    [self.rois[i] for i in good]) if good else ()
+        found = self._detector.detect_many([images[i] for i in good],
+                                           [self.rois[i] for i in good]) if good else ()
         for i, b in zip(good, found):
             blobs[i] = b
             name = self.cameras[i].name

@@ -213,6 +213,31 @@ class GeometricInverse:
         self._max_depth_nodes = g.max_depth()
         self._tables = _hypothesis_tables(n)
         self.last_fallback_spokes = 0
+        # Per frame, what does not change: the segment bounds of the fast path, the per-row
+        # constants of the hypotheses gathered in one take, the blob columns of the
+        # hypothesis tables shifted past the crest table's leading +inf column, the
+        # scatter of the (2K, n) depths to both cameras' node grids, the spoke keys'
+        # per-camera factors.
+        self._rest_hi = self._theta_rest + self._tol
+        self._bone_lo = self._theta_bone - self._bone_tol
+        shape = self._theta_rest.shape
+        self._row_consts = np.stack([np.broadcast_to(a, shape) for a in (
+            self._theta_rest, self._rest_hi, self._bone_lo, self._radius, self._axial,
+            self._max_depth, self._margin, self._tol)], axis=1)              # (2K, 8, n)
+        self._blob_cols = tuple((hidden, blob + 1, crest, valid)
+                                for hidden, blob, crest, valid in self._tables)
+        node_of = np.empty((2 * n_spokes, n), dtype=np.int64)
+        for cam in (0, 1):
+            node_of[cam * n_spokes:(cam + 1) * n_spokes] = \
+                cam * g.n_nodes + orders[cam][None, :] * n_spokes + np.arange(n_spokes)[:, None]
+        self._node_of = node_of.ravel()
+        self._weights2 = np.stack(self._weights)
+        signs, offsets = zip(*self._azimuth)
+        self._spoke_scale = np.array(signs) / self._dphi
+        self._spoke_offset = np.array(offsets)
+        self._spoke_base = np.arange(2) * n_spokes
+        self._centre = self._intr[0, :2].copy()
+        self._inv_focal = np.array([1.0 / self._intr[0, 2], 1.0 / self._intr[0, 3]])
 
     @property
     def rest_angles(self) -> np.ndarray:
@@ -231,12 +256,12 @@ class GeometricInverse:
         """
         n_spokes, n = self.n_spokes, self.n
         if self._shared_lens:
-            key, theta = self._spoke_keys_shared(blobs)
+            virtual, theta = self._spoke_keys_shared(blobs)
         else:
-            key, theta = self._spoke_keys(blobs)
-        order = np.argsort(key)
+            virtual, theta = self._spoke_keys(blobs)
+        order = np.argsort(virtual * 4.0 - theta)     # by spoke, then decreasing angle
         theta = theta[order]
-        virtual = ((key[order] + theta) * 0.25 + 0.5).astype(np.int64)
+        virtual = virtual[order].astype(np.int64)
         counts = np.bincount(virtual, minlength=2 * n_spokes)
         rank = np.arange(virtual.size) - (np.cumsum(counts) - counts)[virtual]
         table = np.full((2 * n_spokes, n), np.nan)
@@ -245,32 +270,31 @@ class GeometricInverse:
         return table, counts
 
     def _spoke_keys_shared(self, blobs: Sequence[Blobs]) -> Tuple[np.ndarray, np.ndarray]:
-        """Compute the sort keys (virtual spoke * 4 - theta) and theta of all blobs at once.
-
-        Valid when both cameras have the same lens.
-        """
-        n_spokes = self.n_spokes
-        cx, cy, fx, fy = self._intr[0]
+        """Virtual spoke (camera * K + azimuth index, as float) and theta of all blobs at
+        once; valid when both cameras have the same lens."""
         sizes = [len(b) for b in blobs]
         uv = np.concatenate([b.centroids for b in blobs], axis=0)
-        xd = (uv[:, 0] - cx) * (1.0 / fx)
-        yd = (uv[:, 1] - cy) * (1.0 / fy)
-        theta_d = np.sqrt(xd * xd + yd * yd)
-        signs, offsets = zip(*self._azimuth)
-        spoke_f = np.arctan2(yd, xd) * np.repeat(np.array(signs) / self._dphi, sizes) \
-            + np.repeat(offsets, sizes)
+        d = (uv - self._centre) * self._inv_focal          # distorted image coordinates
+        xd = d[:, 0]
+        yd = d[:, 1]
+        d2 = d * d
+        theta_d = np.sqrt(d2[:, 0] + d2[:, 1])
+        # Link-frame azimuth in spoke units: optical azimuth, mirrored and turned.
+        spoke_f = np.arctan2(yd, xd) * np.repeat(self._spoke_scale, sizes) \
+            + np.repeat(self._spoke_offset, sizes)
         spoke = np.rint(spoke_f)
         on = np.abs(spoke_f - spoke) * theta_d <= self._spoke_gate[0]
+        # Nearest entry of a fine, uniform lookup table theta_d -> theta.
         lut, scale = self._lut[0]
         idx = np.minimum(theta_d[on] * scale + 0.5, _LUT_SIZE - 1).astype(np.int64)
         theta = lut.take(idx)
-        base = np.repeat(np.arange(len(blobs)) * n_spokes, sizes)[on]
-        return (spoke[on] % n_spokes + base) * 4.0 - theta, theta
+        base = np.repeat(self._spoke_base, sizes)[on]
+        return spoke[on] % self.n_spokes + base, theta
 
     def _spoke_keys(self, blobs: Sequence[Blobs]) -> Tuple[np.ndarray, np.ndarray]:
-        """Sort keys and theta of the blobs, one camera at a time."""
+        """Virtual spokes and theta of the blobs, one camera at a time."""
         n_spokes = self.n_spokes
-        keys, thetas = [], []
+        virtual, thetas = [], []
         for cam, b in enumerate(blobs):
             cx, cy, fx, fy = self._intr[cam]
             xd = (b.centroids[:, 0] - cx) * (1.0 / fx)
@@ -284,10 +308,9 @@ class GeometricInverse:
             # Nearest entry of a fine, uniform lookup table theta_d -> theta.
             lut, scale = self._lut[cam]
             idx = np.minimum(theta_d[on] * scale + 0.5, _LUT_SIZE - 1).astype(np.int64)
-            theta = lut.take(idx)
-            keys.append((spoke[on] % n_spokes + cam * n_spokes) * 4.0 - theta)
-            thetas.append(theta)
-        return np.concatenate(keys), np.concatenate(thetas)
+            thetas.append(lut.take(idx))
+            virtual.append(spoke[on] % n_spokes + cam * n_spokes)
+        return np.concatenate(virtual), np.concatenate(thetas)
 
     def hypotheses(self, table: np.ndarray, counts: np.ndarray, rows: np.ndarray,
                    two_blocks: bool = True) -> Tuple[np.ndarray, np.ndarray]:
