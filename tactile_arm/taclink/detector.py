@@ -89,25 +89,24 @@ class MarkerDetector:
         self._kernel = _window(self.config.local_window)
         self._layout: Optional[tuple] = None
 
-    def binarise(self, image: np.ndarray, out: Optional[np.ndarray] = None,
-                 scratch: Optional[np.ndarray] = None) -> np.ndarray:
+    def binarise(self, image: np.ndarray, out: Optional[np.ndarray] = None) -> np.ndarray:
         """255 where a pixel is brighter than the threshold and than the local share.
 
-        ``out`` and ``scratch`` (the image's shape, uint8) receive the result and the local
-        levels when given.
+        ``out`` (the image's shape, uint8, not the image itself) receives the result: the
+        local levels are computed in it first, then compared in place.
         """
         c = self.config
         if c.local_peak_fraction <= 0.0:
             return cv2.threshold(image, c.threshold, 255, cv2.THRESH_BINARY, dst=out)[1]
-        level = cv2.dilate(image, self._kernel, dst=scratch)
+        level = cv2.dilate(image, self._kernel, dst=out)
         level = cv2.convertScaleAbs(level, dst=level, alpha=c.local_peak_fraction)
         level = cv2.max(level, float(c.threshold), dst=level)
-        return cv2.compare(image, level, cv2.CMP_GT, dst=out)
+        return cv2.compare(image, level, cv2.CMP_GT, dst=level)
 
     def _buffers(self, shapes: Tuple[Tuple[int, int], ...]) -> tuple:
-        """The zeroed binary canvas for views of these shapes, each view's top row and a
-        scratch buffer per view. Outside the views the canvas stays zero (each view is
-        only ever written at its own place)."""
+        """The zeroed binary canvas for views of these shapes, each view's top row and the
+        canvas's label image. Outside the views the canvas stays zero (each view is only
+        ever written at its own place)."""
         if self._layout is None or self._layout[0] != shapes:
             gap = self.config.local_window // 2 + 2
             width = max(w for _, w in shapes)
@@ -115,8 +114,8 @@ class MarkerDetector:
             for h, _ in shapes:
                 starts.append(starts[-1] + h + gap)
             canvas = np.zeros((starts[-1] - gap, width), np.uint8)
-            scratch = [np.empty(shape, np.uint8) for shape in shapes]
-            self._layout = (shapes, canvas, starts, scratch)
+            labels = np.empty(canvas.shape, np.uint16)
+            self._layout = (shapes, canvas, starts, labels)
         return self._layout[1:]
 
     def detect_many(self, images: Sequence[np.ndarray],
@@ -129,18 +128,18 @@ class MarkerDetector:
         for image, roi in zip(images, rois):
             x0, y0, x1, y1 = roi if roi is not None else (0, 0, image.shape[1], image.shape[0])
             views.append((image[y0:y1, x0:x1], x0, y0))
-        canvas, starts, scratch = self._buffers(tuple(v.shape for v, _, _ in views))
+        canvas, starts, label_image = self._buffers(tuple(v.shape for v, _, _ in views))
         bright = []
-        for (v, _, _), top, buf in zip(views, starts, scratch):
+        for (v, _, _), top in zip(views, starts):
             slot = canvas[top:top + v.shape[0], :v.shape[1]]
-            self.binarise(v, out=slot, scratch=buf)
+            self.binarise(v, out=slot)
             bright.append(cv2.countNonZero(slot))
         points = cv2.findNonZero(canvas) if sum(bright) else None
         if points is None:
             return tuple(Blobs(np.zeros((0, 2)), np.zeros(0, dtype=np.int64), 0)
                          for _ in views)
-        count, labels = cv2.connectedComponents(canvas, connectivity=c.connectivity,
-                                                ltype=cv2.CV_16U)
+        count, labels = cv2.connectedComponents(canvas, label_image,
+                                                connectivity=c.connectivity, ltype=cv2.CV_16U)
         points = points.reshape(-1, 2)
         x = points[:, 0]
         y = points[:, 1]
@@ -165,19 +164,25 @@ class MarkerDetector:
         cx = sx[keep] / sw
         cy = sy[keep] / sw
         areas = area[keep]
-        if len(views) == 1:
-            centroids = np.empty((cx.size, 2))
-            centroids[:, 0] = cx + views[0][1]
-            centroids[:, 1] = cy + views[0][2]
-            return (Blobs(centroids, areas, int(bright[0])),)
-        which = np.searchsorted(np.array(starts[1:-1]), cy, side='right')
+        # Components are labelled in raster order and the views are stacked, so each
+        # view's components follow the previous view's: split the list where the labels
+        # of the later views begin (checked; else by the centroids' rows).
+        firsts = [int(lab[e:].min(initial=count)) for e in ends[:-1]]
+        if all(int(lab[:e].max(initial=0)) < f for e, f in zip(ends[:-1], firsts)):
+            bounds = [0] + [int(np.count_nonzero(keep[:f])) for f in firsts] + [cx.size]
+        else:
+            which = np.searchsorted(np.array(starts[1:-1]), cy, side='right')
+            bounds = [0] + np.searchsorted(np.sort(which), np.arange(1, len(views))).tolist() \
+                + [cx.size]
+            order = np.argsort(which, kind='stable')
+            cx, cy, areas = cx[order], cy[order], areas[order]
         result = []
         for i, (_, x0, y0) in enumerate(views):
-            mine = which == i
-            centroids = np.empty((int(mine.sum()), 2))
-            centroids[:, 0] = cx[mine] + x0
-            centroids[:, 1] = cy[mine] - starts[i] + y0
-            result.append(Blobs(centroids, areas[mine], int(bright[i])))
+            a, b = bounds[i], bounds[i + 1]
+            centroids = np.empty((b - a, 2))
+            centroids[:, 0] = cx[a:b] + x0
+            centroids[:, 1] = cy[a:b] - starts[i] + y0
+            result.append(Blobs(centroids, areas[a:b], int(bright[i])))
         return tuple(result)
 
 

@@ -321,38 +321,42 @@ class GeometricInverse:
         the cheapest placements of two blocks (two indentations on one azimuth; only with
         ``two_blocks``) and the nearest-neighbour fallback (last).
         """
-        depth, cost, _ = self._hypotheses(table, counts, rows, two_blocks)
+        depth, cost, _ = self._hypotheses(_crest_table(table), counts, rows, two_blocks)
         return depth, cost
 
-    def _hypotheses(self, table: np.ndarray, counts: np.ndarray, rows: np.ndarray,
+    def _hypotheses(self, ext: np.ndarray, counts: np.ndarray, rows: np.ndarray,
                     two_blocks: bool) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``hypotheses`` plus the largest depth (S, C, n) each hidden ring may have.
 
-        The bound is +inf where a ring is not hidden (or nothing bounds it).
+        ``ext`` is the spoke table behind a +inf column (``_crest_table``). The bound is
+        +inf where a ring is not hidden (or nothing bounds it).
         """
         c = self.config
         n = self.n
-        table, counts = table[rows], counts[rows]
+        ext, counts = ext[rows], counts[rows]
+        consts = self._row_consts[rows]
         hidden_count = n - np.minimum(counts, n)
-        depth, cost, bound = self._score(table, counts, rows, hidden_count, self._tables[0])
-        keep = _TWO_BLOCK_KEEP if two_blocks else 0
-        two_depth = np.full((rows.size, keep, n), np.nan)
-        two_cost = np.full((rows.size, keep), _BIG)
-        two_bound = np.full((rows.size, keep, n), np.inf)
-        multi = np.flatnonzero(hidden_count >= 2) if two_blocks else np.zeros(0, np.int64)
-        if multi.size:
-            d2, c2, b2 = self._score(table[multi], counts[multi], rows[multi],
-                                     hidden_count[multi], self._tables[1])
-            best = np.argpartition(c2, keep - 1, axis=1)[:, :keep]
-            pick = np.arange(multi.size)[:, None]
-            two_depth[multi] = d2[pick, best]
-            two_cost[multi] = c2[pick, best] + c.extra_block_cost
-            two_bound[multi] = b2[pick, best]
-        depth = np.concatenate([depth, two_depth], axis=1)
-        cost = np.concatenate([cost, two_cost], axis=1)
-        bound = np.concatenate([bound, two_bound, np.full((rows.size, 1, n), np.inf)], axis=1)
+        depth, cost, bound = self._score(ext, counts, consts, hidden_count, self._blob_cols[0])
+        if two_blocks:
+            keep = _TWO_BLOCK_KEEP
+            two_depth = np.full((rows.size, keep, n), np.nan)
+            two_cost = np.full((rows.size, keep), _BIG)
+            two_bound = np.full((rows.size, keep, n), np.inf)
+            multi = np.flatnonzero(hidden_count >= 2)
+            if multi.size:
+                d2, c2, b2 = self._score(ext[multi], counts[multi], consts[multi],
+                                         hidden_count[multi], self._blob_cols[1])
+                best = np.argpartition(c2, keep - 1, axis=1)[:, :keep]
+                pick = np.arange(multi.size)[:, None]
+                two_depth[multi] = d2[pick, best]
+                two_cost[multi] = c2[pick, best] + c.extra_block_cost
+                two_bound[multi] = b2[pick, best]
+            depth = np.concatenate([depth, two_depth], axis=1)
+            cost = np.concatenate([cost, two_cost], axis=1)
+            bound = np.concatenate([bound, two_bound], axis=1)
         # Fallback, where no hypothesis beats it: each blob to its nearest rest ring within
         # the gate.
+        table = ext[:, 1:]
         fb = np.full(table.shape, np.nan)
         stuck = np.flatnonzero(cost.min(axis=1) >= c.fallback_cost)
         if stuck.size:
@@ -370,21 +374,23 @@ class GeometricInverse:
                 * np.tan(table[stuck[r_i], b_i]), 0.0), self._max_depth[r_rows, ring])
         depth = np.concatenate([depth, fb[:, None, :]], axis=1)
         cost = np.concatenate([cost, np.full((rows.size, 1), c.fallback_cost)], axis=1)
+        bound = np.concatenate([bound, np.full((rows.size, 1, n), np.inf)], axis=1)
         return depth, cost, bound
 
-    def _associate(self, table: np.ndarray, counts: np.ndarray, spokes: np.ndarray,
+    def _associate(self, ext: np.ndarray, counts: np.ndarray, spokes: np.ndarray,
                    two_blocks: bool) -> Tuple[list, np.ndarray]:
         """Choose both cameras' hypotheses jointly on the given azimuth spokes.
 
-        Returns each camera's chosen depths (spokes, n) and the joint cost per spoke.
+        ``ext``: the spoke table behind its +inf column. Returns each camera's chosen
+        depths (spokes, n) and the joint cost per spoke.
         """
         n_spokes = self.n_spokes
         m = spokes.size
         rows = np.concatenate([spokes, spokes + n_spokes])
-        h_depth, h_cost, h_bound = self._hypotheses(table, counts, rows, two_blocks)
+        h_depth, h_cost, h_bound = self._hypotheses(ext, counts, rows, two_blocks)
         ov0, ov1 = self._overlap
-        d0 = h_depth[:m][:, :, None, ov0]
-        d1 = h_depth[m:][:, None, :, ov1]
+        d0 = h_depth[:m, :, None, ov0]
+        d1 = h_depth[m:, None, :, ov1]
         diff = np.abs(d0 - d1)
         diff[np.isnan(diff)] = 0.0
         # A ring hidden in one camera may not be deeper, by the other camera, than its crest
@@ -394,8 +400,8 @@ class GeometricInverse:
         # two otherwise equal readings of a plateau.
         c = self.config
         per_m = c.disagreement_per_mm * 1e3
-        excess = np.fmax(d1 - h_bound[:m][:, :, None, ov0], 0.0) \
-            + np.fmax(d0 - h_bound[m:][:, None, :, ov1], 0.0)     # fmax: NaN (no blob) -> 0
+        excess = np.fmax(d1 - h_bound[:m, :, None, ov0], 0.0) \
+            + np.fmax(d0 - h_bound[m:, None, :, ov1], 0.0)     # fmax: NaN (no blob) -> 0
         total = per_m * diff.sum(axis=3) \
             + np.minimum(per_m * excess, c.hidden_excess_cap).sum(axis=3) \
             + h_cost[:m, :, None] + h_cost[m:, None, :]
@@ -407,46 +413,42 @@ class GeometricInverse:
         pick = np.arange(m)
         return [h_depth[pick, i0], h_depth[pick + m, i1]], flat[pick, best]
 
-    def _score(self, table: np.ndarray, counts: np.ndarray, rows: np.ndarray,
+    def _score(self, ext: np.ndarray, counts: np.ndarray, consts: np.ndarray,
                hidden_count: np.ndarray, tables: Tuple[np.ndarray, ...]
                ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Depths (S, H, n), costs (S, H) and hidden-depth bounds (S, H, n) of one family.
 
-        The bound of a hidden ring is the depth at which its marker would come out from
-        behind its crest (+inf for rings that are not hidden).
+        ``ext`` (S, n + 1): the rows' spoke tables behind a +inf column (no crest);
+        ``consts`` (S, 8, n): the rows' ``_row_consts``. The bound of a hidden ring is the
+        depth at which its marker would come out from behind its crest (+inf for rings that
+        are not hidden).
         """
         c = self.config
         hidden_tab, blob_tab, crest_tab, valid_tab = tables
-        n = self.n
-        t_rest = self._theta_rest[rows][:, None, :]
-        t_bone = self._theta_bone[rows][:, None, :]
-        radius, axial = self._radius[rows], self._axial[rows]
-        tol = self._tol[rows][:, :, None]
-        bone_tol = self._bone_tol[rows][:, :, None]
+        t_rest, rest_hi, bone_lo, radius, axial, max_depth, margin, tol = \
+            consts[:, :, None, :].transpose(1, 0, 2, 3)                  # each (S, 1, n)
         hidden = hidden_tab[hidden_count]                                 # (S, H, n)
-        index = np.arange(rows.size)[:, None, None]
-        theta = table[index, blob_tab[hidden_count]]
-        on_segment = hidden | ((theta <= t_rest + tol) & (theta >= t_bone - bone_tol))
-        feasible = on_segment.all(axis=2) & valid_tab[hidden_count] & (counts <= n)[:, None]
-        depth = radius[:, None, :] - axial[:, None, :] * np.tan(theta)
-        depth = np.minimum(np.maximum(depth, 0.0), self._max_depth[rows][:, None, :])
+        index = np.arange(ext.shape[0])[:, None, None]
+        theta = ext[index, blob_tab[hidden_count]]
+        on_segment = hidden | ((theta <= rest_hi) & (theta >= bone_lo))
+        feasible = on_segment.all(axis=2) & valid_tab[hidden_count] \
+            & (counts <= self.n)[:, None]
+        depth = radius - axial * np.tan(theta)
+        depth = np.minimum(np.maximum(depth, 0.0), max_depth)
         depth[hidden] = np.nan
         # A hidden ring must be behind its crest: the last blob before it (visible markers
         # are in decreasing angle, so that blob has the lowest angle in front of it).
-        crest = np.concatenate([np.full((rows.size, 1), np.inf), table], axis=1)
-        crest = crest[index, crest_tab[hidden_count]] - self._margin[rows][:, :, None]
-        lost = hidden & (t_rest < crest - tol)
+        crest = ext[index, crest_tab[hidden_count]] - margin
+        edge = crest - tol
+        lost = hidden & (t_rest < edge)
         implied = np.where(hidden, 0.0, depth).sum(axis=2)
         cost = c.prior_per_mm * 1e3 * implied + c.lost_marker_cost * lost.sum(axis=2)
         cost[~feasible] = _BIG
         # Deeper than this, a hidden marker's angle would drop below its crest (the theta
         # tolerance keeps the bound lenient); rings without a crest are not bounded.
-        bound = np.full(hidden.shape, np.inf)
-        bounded = hidden & np.isfinite(crest) & feasible[:, :, None]
-        if bounded.any():
-            s_i, _, r_i = np.nonzero(bounded)
-            edge = np.clip((crest - tol)[bounded], 0.0, 0.5 * np.pi - 1e-6)
-            bound[bounded] = np.maximum(radius[s_i, r_i] - axial[s_i, r_i] * np.tan(edge), 0.0)
+        bounded = hidden & (crest < np.inf) & feasible[:, :, None]
+        edge = np.clip(edge, 0.0, 0.5 * np.pi - 1e-6)
+        bound = np.where(bounded, np.maximum(radius - axial * np.tan(edge), 0.0), np.inf)
         return depth, cost, bound
 
     def nodal_depths(self, blobs: Sequence[Blobs]) -> Tuple[np.ndarray, np.ndarray]:
@@ -457,39 +459,40 @@ class GeometricInverse:
         # Fast path: a spoke whose n blobs each lie on their own ring's segment, in order.
         depth = self._radius - self._axial * np.tan(table)
         depth = np.minimum(np.maximum(depth, 0.0), self._max_depth)
-        simple = (counts == n) & np.all((table <= self._theta_rest + self._tol)
-                                        & (table >= self._theta_bone - self._bone_tol), axis=1)
+        simple = (counts == n) & np.all((table <= self._rest_hi) & (table >= self._bone_lo),
+                                        axis=1)
         hard = np.flatnonzero(~(simple[:n_spokes] & simple[n_spokes:]))
         self.last_fallback_spokes = 0
         if hard.size:
+            ext = _crest_table(table)
             # One hidden block per spoke first; spokes that stay expensive (two indentations
             # on one azimuth, say) try two blocks as well.
-            picked, total = self._associate(table, counts, hard, two_blocks=False)
+            picked, total = self._associate(ext, counts, hard, two_blocks=False)
             retry = total > self.config.retry_cost
             if retry.any():
-                picked_2, _ = self._associate(table, counts, hard[retry], two_blocks=True)
+                picked_2, _ = self._associate(ext, counts, hard[retry], two_blocks=True)
                 for cam in (0, 1):
                     picked[cam][retry] = picked_2[cam]
-            for cam in (0, 1):
-                depth[hard + cam * n_spokes] = picked[cam]
-        grids = []
-        for cam in (0, 1):
-            grid = np.full((g.n_rings, n_spokes), np.nan)
-            grid[self.ring_orders[cam]] = depth[cam * n_spokes:(cam + 1) * n_spokes].T
-            grids.append(grid.ravel())
-        return self._fuse(grids[0], grids[1])
+            depth[hard] = picked[0]
+            depth[hard + n_spokes] = picked[1]
+        # Both cameras' depths on the node grid (ring-major), NaN where a camera has none.
+        grids = np.full(2 * g.n_nodes, np.nan)
+        grids[self._node_of] = depth.ravel()
+        return self._fuse(grids.reshape(2, g.n_nodes))
 
-    def _fuse(self, d0: np.ndarray, d1: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-        f0, f1 = ~np.isnan(d0), ~np.isnan(d1)
-        w0 = np.where(f0, self._weights[0], 0.0)
-        w1 = np.where(f1, self._weights[1], 0.0)
-        z0, z1 = np.where(f0, d0, 0.0), np.where(f1, d1, 0.0)
-        both = f0 & f1
+    def _fuse(self, grids: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """Fuse both cameras' node depths (2, N): by precision where they agree, the smaller
+        where they do not; fill the nodes neither sees."""
+        found = ~np.isnan(grids)
+        w = np.where(found, self._weights2, 0.0)
+        z = np.where(found, grids, 0.0)
+        z0, z1 = z
+        both = found[0] & found[1]
         agree = np.abs(z0 - z1) <= self.config.agree_tolerance
-        weight = w0 + w1
-        mean = (w0 * z0 + w1 * z1) / np.where(weight > 0.0, weight, 1.0)
+        weight = w[0] + w[1]
+        mean = (w * z).sum(axis=0) / np.where(weight > 0.0, weight, 1.0)
         fused = np.where(both & ~agree, np.minimum(z0, z1), mean)
-        observed = f0 | f1
+        observed = found[0] | found[1]
         if not observed.all():
             fused = self._fill_hidden(fused, observed)
         return fused, observed
@@ -502,22 +505,32 @@ class GeometricInverse:
         """
         g = self.geometry
         n_rings, n_spokes = g.n_rings, g.n_per_ring
-        value = np.zeros((n_rings + 2, n_spokes + 2))
-        known = np.zeros_like(value)
+        # [0]: value, [1]: known; padded by a ring each side and wrapped in azimuth
+        grid = np.zeros((2, n_rings + 2, n_spokes + 2))
+        value, known = grid
         value[1:-1, 1:-1] = np.where(observed, fused, 0.0).reshape(n_rings, n_spokes)
         known[1:-1, 1:-1] = observed.reshape(n_rings, n_spokes)
         cap = self._max_depth_nodes.reshape(n_rings, n_spokes)
+        inner_value = value[1:-1, 1:-1]
+        inner_known = known[1:-1, 1:-1]
+        w = np.empty_like(grid)
         for _ in range(2):
-            for a in (value, known):          # wrap in azimuth
-                a[:, 0] = a[:, -2]
-                a[:, -1] = a[:, 1]
-            wv, wk = value * known, known
-            total = (wv[:-2, 1:-1] + wv[2:, 1:-1] + wv[1:-1, :-2] + wv[1:-1, 2:]
-                     + 0.5 * (wv[:-2, :-2] + wv[:-2, 2:] + wv[2:, :-2] + wv[2:, 2:]))
-            count = (wk[:-2, 1:-1] + wk[2:, 1:-1] + wk[1:-1, :-2] + wk[1:-1, 2:]
-                     + 0.5 * (wk[:-2, :-2] + wk[:-2, 2:] + wk[2:, :-2] + wk[2:, 2:]))
-            inner_known = known[1:-1, 1:-1]
+            grid[:, :, 0] = grid[:, :, -2]             # wrap in azimuth
+            grid[:, :, -1] = grid[:, :, 1]
+            np.multiply(value, known, out=w[0])
+            w[1] = known
+            sums = (w[:, :-2, 1:-1] + w[:, 2:, 1:-1] + w[:, 1:-1, :-2] + w[:, 1:-1, 2:]
+                    + 0.5 * (w[:, :-2, :-2] + w[:, :-2, 2:] + w[:, 2:, :-2] + w[:, 2:, 2:]))
+            total, count = sums
             fill = (inner_known == 0.0) & (count > 0.0)
-            value[1:-1, 1:-1][fill] = np.minimum(total[fill] / count[fill], cap[fill])
+            inner_value[fill] = np.minimum(total[fill] / count[fill], cap[fill])
             inner_known[fill] = 1.0
-        return value[1:-1, 1:-1].ravel().copy()
+        return inner_value.ravel()
+
+
+def _crest_table(table: np.ndarray) -> np.ndarray:
+    """The spoke table (2K, n) behind a column of +inf: column 0 is "no crest in front"."""
+    ext = np.empty((table.shape[0], table.shape[1] + 1))
+    ext[:, 0] = np.inf
+    ext[:, 1:] = table
+    return ext
