@@ -30,6 +30,7 @@ import time
 from typing import Any, Deque, Dict, List, Optional, Tuple
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, WrenchStamped
 from rclpy.node import Node
@@ -46,6 +47,7 @@ from tactile_arm.ros.conversions import from_time, JointIndex, point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.qos import STREAM
+from tactile_arm.ros.raw_inputs import CdrError, RawJointStates
 from tactile_arm.skin.node_config import split_names
 
 WARN_THROTTLE_S = 2.0
@@ -297,16 +299,23 @@ class TacLinkPath:
     ``/contact/wrench`` and ``/contact/point`` carry the strongest contact; every contact is
     published separately on ``/contact/taclink/contacts`` (PointCloud2, world: x, y, z, fx, fy,
     fz, depth) and d_c on ``/contact/taclink/depth``. A camera fault (wrong size or encoding,
-    all dark, frozen, too few markers) is reported on ``/diagnostics`` (ERROR) and publishes
-    nothing: never "no contact" with confidence.
+    a malformed message, all dark, frozen, too few markers) is reported on ``/diagnostics``
+    (ERROR) and publishes nothing: never "no contact" with confidence.
+
+    Latency-bounded: the images are read from the serialized messages (``raw=True``: header,
+    size, encoding and step checked, the pixels a view of the message bytes); when a frame
+    arrives, every message already waiting on the image and joint-state subscriptions is
+    taken too, and only the newest complete pair is estimated; the older complete pairs are
+    counted (``pairs_dropped_stale``), not worked through.
     """
 
     name = 'taclink'
+    MAX_TAKEN = 64        # messages taken per subscription per frame (a bound, not a queue)
 
     def __init__(self, node: 'ForceEstimator') -> None:
         from tactile_arm.resources import config_path
         from tactile_arm.taclink.estimator_config import (
-            build_estimator, FramePairer, load_settings, resolve)
+            build_estimator, LatestFramePairs, load_settings, resolve)
         self.node = node
         name = node.params['taclink_settings_file']
         path = resolve(name, config_path('taclink_estimator.yaml').parent)
@@ -314,14 +323,17 @@ class TacLinkPath:
         self.estimator = build_estimator(self.settings, path.parent)
         cam = self.estimator.cameras[0].intrinsics
         self.expected = (cam.width, cam.height)
-        self.pairer = FramePairer()
+        self.frames = LatestFramePairs()
         body = node.params['taclink_link_body']
         self.body_id = node.arm.model.body(body).id
+        self._qd = np.zeros(len(node.inputs.joints))
         self.costs: List[float] = []
+        self.updates = 0
         self.faults = diag.Counts()
         self.last_fault = ''
         self.subs = [node.create_subscription(Image, f'/taclink/cam{i}/image_raw',
-                                              self._on_image(i), STREAM) for i in (0, 1)]
+                                              self._on_image(i), STREAM, raw=True)
+                     for i in (0, 1)]
         self.contacts_pub = node.create_publisher(PointCloud2, '/contact/taclink/contacts',
                                                   STREAM)
         self.depth_pub = node.create_publisher(Float64, '/contact/taclink/depth', STREAM)
@@ -337,26 +349,38 @@ class TacLinkPath:
                                      f'(x{sum(self.faults.values())})',
                                      throttle_duration_sec=WARN_THROTTLE_S)
 
-    def _on_image(self, camera: int):
-        from tactile_arm.taclink.estimator_config import image_from_fields
+    def add_image(self, camera: int, buffer: bytes) -> None:
+        """One serialized image of ``camera``: checked, then paired (or a fault)."""
+        from tactile_arm.taclink.estimator_config import image_from_cdr
+        stamp, image, fault = image_from_cdr(buffer, self.expected)
+        if stamp is not None:
+            self.node.saw_stamp(stamp[0] + stamp[1] * 1e-9)
+        if fault is not None:
+            self._fault(fault[0].name.lower(), f'cam{camera}: {fault[1]}')
+            return
+        self.frames.add(camera, stamp[0] * 1_000_000_000 + stamp[1], image)
 
-        def image_callback(msg: Image) -> None:
-            t = from_time(msg.header.stamp)
-            self.node.saw_stamp(t)
-            image, fault = image_from_fields(msg.height, msg.width, msg.encoding, msg.step,
-                                             bytes(msg.data), self.expected)
-            if fault is not None:
-                self._fault(fault[0].name.lower(), f'cam{camera}: {fault[1]}')
-                return
-            stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            pair = self.pairer.add(camera, stamp_ns, (msg.header.stamp, image))
+    def _on_image(self, camera: int):
+        def image_callback(buffer: bytes) -> None:
+            self.add_image(camera, buffer)
+            # What else has arrived is taken now (the joint states last: they are published
+            # before the images of their stamp); only the newest complete pair is estimated.
+            for cam, sub in enumerate(self.subs):
+                for waiting in take_waiting(sub, self.MAX_TAKEN):
+                    self.add_image(cam, waiting)
+            self.node.take_waiting_joint_states()
+            pair = self.frames.take()
             if pair is not None:
-                self.update(t, pair[1][0], pair[1][1], pair[2][1])
+                stamp_ns, image0, image1 = pair
+                self.update(stamp_ns, image0, image1)
         return image_callback
 
-    def update(self, t: float, stamp, image0: np.ndarray, image1: np.ndarray) -> None:
+    def update(self, stamp_ns: int, image0: np.ndarray, image1: np.ndarray) -> None:
         from tactile_arm.taclink.estimator_config import contact_in_world
-        state = self.node.inputs.nearest(self.node.inputs.states, t)
+        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        stamp = Time(sec=sec, nanosec=nanosec)
+        t = sec + nanosec * 1e-9
+        state = self.node.joint_positions_near(t)
         if state is None:
             self.node.reject('joint_states_missing', 'no valid joint state yet: no estimate')
             return
@@ -367,12 +391,13 @@ class TacLinkPath:
         start = time.perf_counter()
         estimate = self.estimator.estimate((image0, image1))
         self.costs.append(time.perf_counter() - start)
+        self.updates += 1
         if not estimate.ok:
             self._fault(estimate.faults[0].fault.name.lower() if estimate.faults else
                         'fault', estimate.reason)
             return
         arm = self.node.arm
-        arm.set_state(state[1], state[2])
+        arm.set_state(state[1], self._qd)           # the link's pose needs the positions
         rot = arm.data.xmat[self.body_id].reshape(3, 3)
         pos = arm.data.xpos[self.body_id]
         rows = []
@@ -392,8 +417,10 @@ class TacLinkPath:
     def diagnostics(self) -> List:
         faults = sum(self.faults.values())
         cost = np.array(self.costs[-500:]) * 1e3 if self.costs else np.zeros(1)
-        values = {'updates': len(self.costs), 'faults': faults,
-                  'frames_dropped_unpaired': self.pairer.dropped,
+        self.costs = self.costs[-500:]
+        values = {'updates': self.updates, 'faults': faults,
+                  'frames_dropped_unpaired': self.frames.dropped_unpaired,
+                  'pairs_dropped_stale': self.frames.stale,
                   'cost_ms_mean': float(cost.mean()), 'cost_ms_max': float(cost.max()),
                   'alpha_f_N_per_m': self.settings.alpha_f_N_per_m}
         values.update({f'fault_{k}': v for k, v in self.faults.items()})
@@ -401,6 +428,21 @@ class TacLinkPath:
         message = f'sensor fault: {self.last_fault}' if self.last_fault else 'ok'
         self.last_fault = ''
         return [diag.status('force_estimator: taclink', level, message, values)]
+
+
+def take_waiting(subscription, limit: int) -> List[Any]:
+    """Take up to ``limit`` messages already waiting on ``subscription`` (as its callback
+    would get them), outside the executor: the executor finds nothing left for their
+    events and skips them."""
+    taken = []
+    while len(taken) < limit:
+        with subscription.handle:
+            result = subscription.handle.take_message(subscription.msg_type,
+                                                      subscription.raw)
+        if result is None:
+            break
+        taken.append(result[0])
+    return taken
 
 
 SOURCES = {TaxelPath.name: TaxelPath, TacLinkPath.name: TacLinkPath}
@@ -421,14 +463,24 @@ class ForceEstimator(Node):
         self.counts = diag.Counts()
         self.newest_stamp = -np.inf
         self.inputs = JointInputs(self, joints)
+        # The TacLink path alone needs only the joint positions nearest an image pair's
+        # stamp (the link's pose): /joint_states are kept serialized and read when needed,
+        # without velocities, accelerations or torques.
+        self.raw_joint_states = RawJointStates(joints, HISTORY, self.reject) \
+            if set(self.source_names) == {TacLinkPath.name} else None
         self.point_pub = self.create_publisher(PointStamped, '/contact/point', STREAM)
         self.wrench_pub = self.create_publisher(WrenchStamped, '/contact/wrench', STREAM)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.sources = [SOURCES[name](self) for name in self.source_names]
-        self.joint_state_sub = self.create_subscription(
-            JointState, '/joint_states', self.inputs.joint_states_callback, STREAM)
-        self.joint_torque_sub = self.create_subscription(
-            JointState, '/joint_torques', self.inputs.joint_torques_callback, STREAM)
+        if self.raw_joint_states is not None:
+            self.joint_state_sub = self.create_subscription(
+                JointState, '/joint_states', self.raw_joint_states_callback, STREAM, raw=True)
+            self.joint_torque_sub = None
+        else:
+            self.joint_state_sub = self.create_subscription(
+                JointState, '/joint_states', self.inputs.joint_states_callback, STREAM)
+            self.joint_torque_sub = self.create_subscription(
+                JointState, '/joint_torques', self.inputs.joint_torques_callback, STREAM)
         self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
                                             self.diagnostics_callback)
         self.get_logger().info(f'force estimator: sources {", ".join(self.source_names)}, '
@@ -437,6 +489,25 @@ class ForceEstimator(Node):
     def parameters_changed(self, changed: Dict[str, Any]) -> None:
         for source in self.sources:
             source.parameters_changed(changed)
+
+    def raw_joint_states_callback(self, buffer: bytes) -> None:
+        try:
+            self.saw_stamp(self.raw_joint_states.add(buffer))
+        except CdrError as exc:
+            self.reject('joint_states_malformed', f'joint state refused: {exc}')
+
+    def take_waiting_joint_states(self) -> None:
+        """Take the joint states already waiting (before an estimate at an image's stamp)."""
+        callback = self.joint_state_sub.callback
+        for msg in take_waiting(self.joint_state_sub, 4 * HISTORY):
+            callback(msg)
+
+    def joint_positions_near(self, t: float) -> Optional[Tuple[float, np.ndarray]]:
+        """(stamp, q) of the valid joint state nearest ``t``, or None."""
+        if self.raw_joint_states is None:
+            state = self.inputs.nearest(self.inputs.states, t)
+            return None if state is None else (state[0], state[1])
+        return self.raw_joint_states.positions_near(t)     # refusals counted by reject
 
     def saw_stamp(self, t: float) -> None:
         """Track the newest input stamp (the reference of staleness); a jump back of more

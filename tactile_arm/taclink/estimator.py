@@ -54,6 +54,7 @@ class Fault(Enum):
     ALL_DARK = 'all_dark'
     FROZEN = 'frozen'
     TOO_FEW_MARKERS = 'too_few_markers'
+    MALFORMED = 'malformed'          # a serialized image that cannot be read
 
 
 @dataclass(frozen=True)

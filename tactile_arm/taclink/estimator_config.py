@@ -245,6 +245,61 @@ class FramePairer:
         return None
 
 
+def image_from_cdr(buffer, expected: Tuple[int, int]
+                   ) -> Tuple[Optional[Tuple[int, int]], Optional[np.ndarray],
+                              Optional[Tuple[Fault, str]]]:
+    """Decode a serialized (CDR) mono8 ``sensor_msgs/Image``, as a ``raw=True``
+    subscription receives it: ((sec, nanosec), image, None) or (stamp or None, None, fault).
+
+    The header, size, encoding and step are read and checked as ``image_from_fields`` does;
+    the pixels are a read-only view of ``buffer`` (no copy). A message that is not a
+    well-formed Image (truncated, a length past its end, a string without its NUL) is a
+    ``Fault.MALFORMED``.
+    """
+    from tactile_arm.ros.raw_inputs import CdrError, image_fields
+
+    try:
+        f = image_fields(buffer)
+    except CdrError as exc:
+        return None, None, (Fault.MALFORMED, f'not a serialized Image: {exc}')
+    image, fault = image_from_fields(f.height, f.width, f.encoding, f.step, f.data, expected)
+    return (f.sec, f.nanosec), image, fault
+
+
+class LatestFramePairs:
+    """Frame pairing for a latency-bounded estimator: only the newest complete pair.
+
+    ``add(camera, stamp_ns, frame)`` pairs frames by stamp (``FramePairer``); a complete pair
+    replaces the one waiting, which is counted in ``stale`` (a newer pair made it useless);
+    ``take()`` hands over the waiting pair (stamp_ns, frame0, frame1) once, or None. A node
+    adds every frame that has arrived, then takes: after a stall it estimates the newest
+    pair instead of working through the backlog.
+    """
+
+    def __init__(self, max_pending: int = 8) -> None:
+        self.pairer = FramePairer(max_pending)
+        self.stale = 0
+        self._waiting: Optional[Tuple[int, Any, Any]] = None
+
+    @property
+    def dropped_unpaired(self) -> int:
+        return self.pairer.dropped
+
+    def add(self, camera: int, stamp_ns: int, frame: Any) -> bool:
+        """Add a frame; True when it completed a pair."""
+        pair = self.pairer.add(camera, stamp_ns, frame)
+        if pair is None:
+            return False
+        if self._waiting is not None:
+            self.stale += 1
+        self._waiting = pair
+        return True
+
+    def take(self) -> Optional[Tuple[int, Any, Any]]:
+        pair, self._waiting = self._waiting, None
+        return pair
+
+
 def contact_in_world(contact: Contact, link_rotation: np.ndarray, link_position: np.ndarray
                      ) -> Tuple[np.ndarray, np.ndarray]:
     """A contact's point (deformed skin) and force vector (Eq. 5 along the inward normal) in
