@@ -223,6 +223,7 @@ def graph_latency_figures(duration: float, rtf: float = 0.5) -> Dict[str, Any]:
     /contact/wrench arrival minus the cam1 image's arrival, in this process."""
     import numpy as np
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import WrenchStamped
     from rclpy.experimental import EventsExecutor
     from sensor_msgs.msg import Image
@@ -240,6 +241,7 @@ def graph_latency_figures(duration: float, rtf: float = 0.5) -> Dict[str, Any]:
         [str(executable_path('force_estimator')), '--ros-args', '--params-file',
          str(config / 'force_estimator.yaml'), '-p', 'use_sim_time:=true', '-p',
          'sources:=taclink', '-p', 'model:=ur5e_taclink', '-p', f'joints:={UR5E_JOINTS}']]
+    names = ('arm_driver', 'taclink_camera', 'force_estimator')
     procs = [subprocess.Popen(c, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                               start_new_session=True) for c in commands]
     rclpy.init()
@@ -259,6 +261,15 @@ def graph_latency_figures(duration: float, rtf: float = 0.5) -> Dict[str, Any]:
 
     node.create_subscription(Image, '/taclink/cam1/image_raw', on(0), STREAM, raw=True)
     node.create_subscription(WrenchStamped, '/contact/wrench', on(1), STREAM, raw=True)
+    estimator_status: Dict[str, str] = {}
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name == 'force_estimator: taclink':
+                estimator_status.clear()
+                estimator_status.update({v.key: v.value for v in status.values})
+
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
     pub = node.create_publisher(Float64MultiArray, '/joint_velocity_controller/commands',
                                 COMMAND)
     try:
@@ -273,6 +284,7 @@ def graph_latency_figures(duration: float, rtf: float = 0.5) -> Dict[str, Any]:
         for a in arrivals:
             a.clear()
         start = time.monotonic()
+        cpu_start = [_proc_cpu_s(proc.pid) for proc in procs]
         next_command = start
         while time.monotonic() - start < duration:
             now = time.monotonic()
@@ -282,6 +294,12 @@ def graph_latency_figures(duration: float, rtf: float = 0.5) -> Dict[str, Any]:
                 pub.publish(Float64MultiArray(data=[speed, 0.0, 0.0, 0.0, 0.0, 0.0]))
                 next_command = now + 0.01
             executor.spin_once(timeout_sec=0.002)
+        wall = time.monotonic() - start
+        cpu = {name: 100.0 * (_proc_cpu_s(proc.pid) - c0) / wall
+               for name, proc, c0 in zip(names, procs, cpu_start)}
+        settle = time.monotonic() + 1.5                  # the estimator's last diagnostics
+        while time.monotonic() < settle:
+            executor.spin_once(timeout_sec=0.05)
     finally:
         executor.shutdown()
         node.destroy_node()
@@ -302,6 +320,10 @@ def graph_latency_figures(duration: float, rtf: float = 0.5) -> Dict[str, Any]:
             'frames_received': int(len(arrivals[0])),
             'wrenches_received': int(len(arrivals[1])),
             'driver_real_time_factor': rtf,
+            'process_cpu_percent': cpu,
+            'force_estimator_cpu_percent': cpu['force_estimator'],
+            'force_estimator_taclink_diagnostics': dict(estimator_status),
+            'load_average_1min_after_graph': os.getloadavg()[0],
             'latency_note': f'camera frame (cam1, received here) -> /contact/wrench (received '
                             f'here); driver (real-time factor {rtf:g}) + camera + estimator as '
                             f'processes, 100 Hz frames, no contact then a press'}
@@ -337,6 +359,8 @@ def bench_taclink(args) -> int:
               f'p50 {figures["latency_ms_p50"]:.2f} ms, p99 {figures["latency_ms_p99"]:.2f} ms,'
               f' max {figures["latency_ms_max"]:.1f} ms over {figures["latency_pairs"]} '
               f'frame pairs; target p99 <= 2 ms')
+        cpu = figures['process_cpu_percent']
+        print('CPU during the run: ' + ', '.join(f'{k} {v:.0f} %' for k, v in cpu.items()))
     if args.json:
         with open(args.json, 'w') as fh:
             json.dump(figures, fh, indent=2)

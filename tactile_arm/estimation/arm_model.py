@@ -73,6 +73,11 @@ class ArmModel:
     def n(self) -> int:
         return len(self.joints)
 
+    def set_positions(self, q: np.ndarray) -> None:
+        """Arm joint positions only; runs the forward kinematics (body frames), no more."""
+        self.data.qpos[self.qpos_adr] = q
+        mujoco.mj_kinematics(self.model, self.data)
+
     def set_state(self, q: np.ndarray, qd: np.ndarray) -> None:
         """Arm joint positions and velocities; runs the kinematics (frames, com, cdof)."""
         d = self.data

@@ -326,7 +326,6 @@ class TacLinkPath:
         self.frames = LatestFramePairs()
         body = node.params['taclink_link_body']
         self.body_id = node.arm.model.body(body).id
-        self._qd = np.zeros(len(node.inputs.joints))
         self.costs: List[float] = []
         self.updates = 0
         self.faults = diag.Counts()
@@ -397,22 +396,23 @@ class TacLinkPath:
                         'fault', estimate.reason)
             return
         arm = self.node.arm
-        arm.set_state(state[1], self._qd)           # the link's pose needs the positions
+        arm.set_positions(state[1])                 # the link's pose needs the positions
         rot = arm.data.xmat[self.body_id].reshape(3, 3)
         pos = arm.data.xpos[self.body_id]
         rows = []
         for contact in estimate.contacts:
             point, force = contact_in_world(contact, rot, pos)
             rows.append(np.concatenate([point, force, [contact.depth]]))
-        self.depth_pub.publish(Float64(data=float(estimate.contact_depth)))
-        self.contacts_pub.publish(point_cloud(stamp, 'world', ('x', 'y', 'z', 'fx', 'fy', 'fz',
-                                                               'depth'),
-                                              np.array(rows).reshape(-1, 7)))
+        # the controller's inputs first (point, then wrench), then the displays
         if rows:
             strongest = max(rows, key=lambda r: r[6])
             self.node.publish_estimate(stamp, strongest[:3], strongest[3:6])
         else:
             self.node.publish_estimate(stamp, None, np.zeros(3))
+        self.depth_pub.publish(Float64(data=float(estimate.contact_depth)))
+        self.contacts_pub.publish(point_cloud(stamp, 'world', ('x', 'y', 'z', 'fx', 'fy', 'fz',
+                                                               'depth'),
+                                              np.array(rows).reshape(-1, 7)))
 
     def diagnostics(self) -> List:
         faults = sum(self.faults.values())

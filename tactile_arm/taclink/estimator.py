@@ -157,7 +157,11 @@ class FrozenImageCheck:
         self._repeats = 0
 
     def update(self, image: np.ndarray) -> bool:
-        """Record a frame; True when it is identical to each of the previous n_frames."""
+        """Record a frame; True when it is identical to each of the previous n_frames.
+
+        A frame that no one can change (a read-only view of ``bytes``, as a serialized
+        message's pixels are) is kept as it is; any other is copied.
+        """
         last = self._last
         same = last is not None and last.shape == image.shape and last.dtype == image.dtype \
             and cv2.norm(last[::7], image[::7], cv2.NORM_INF) == 0.0 \
@@ -166,7 +170,10 @@ class FrozenImageCheck:
             self._repeats += 1
         else:
             self._repeats = 0
-            if last is None or last.shape != image.shape or last.dtype != image.dtype:
+            if _immutable(image):
+                self._last = image
+            elif last is None or not last.flags.writeable or last.shape != image.shape \
+                    or last.dtype != image.dtype:
                 self._last = image.copy()
             else:
                 np.copyto(last, image)
@@ -179,6 +186,18 @@ class FrozenImageCheck:
     def reset(self) -> None:
         self._last = None
         self._repeats = 0
+
+
+def _immutable(image: np.ndarray) -> bool:
+    """True for a read-only array whose memory is a ``bytes`` object (nobody can change it)."""
+    if image.flags.writeable:
+        return False
+    base = image
+    while isinstance(base, np.ndarray):
+        base = base.base
+    if isinstance(base, memoryview):
+        base = base.obj
+    return isinstance(base, bytes)
 
 
 # --- the estimator --------------------------------------------------------------------------

@@ -16,7 +16,7 @@ from tactile_arm.ros.raw_inputs import (CdrError, CdrReader, image_fields,
 from tactile_arm.taclink import detector as detector_module
 from tactile_arm.taclink.deformation import Indentation, nodal_depths
 from tactile_arm.taclink.detector import detect_markers, MarkerDetector
-from tactile_arm.taclink.estimator import Fault
+from tactile_arm.taclink.estimator import Fault, FrozenImageCheck
 from tactile_arm.taclink.estimator_config import (image_from_cdr, image_from_fields,
                                                   LatestFramePairs)
 from tactile_arm.taclink.geometry import BarrelGeometry
@@ -190,3 +190,17 @@ def test_detection_split_does_not_rely_on_the_label_order(pressed_images, monkey
         order_b = np.lexsort(b.centroids.T)
         np.testing.assert_array_equal(a.centroids[order_a], b.centroids[order_b])
         np.testing.assert_array_equal(a.areas[order_a], b.areas[order_b])
+
+
+def test_frozen_check_keeps_message_pixels_uncopied_and_still_sees_a_frozen_camera():
+    check = FrozenImageCheck(2)
+    a = np.frombuffer(bytes(16), np.uint8).reshape(4, 4)           # as from a message
+    b = np.frombuffer(bytes([1]) * 16, np.uint8).reshape(4, 4)
+    assert [check.update(x) for x in (a, a, a, b, b)] == [False, False, True, False, False]
+    assert check._last is b                                        # kept, not copied
+    reused = np.zeros((4, 4), np.uint8)           # a caller's buffer, changed in place
+    check = FrozenImageCheck(1)
+    assert not check.update(reused)
+    reused[0, 0] = 5
+    assert not check.update(reused)               # compared with a copy of the old frame
+    assert check.update(reused)
