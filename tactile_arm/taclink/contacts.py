@@ -75,6 +75,7 @@ class ContactExtractor:
         self.ring_z = g.ring_z()
         self.arc = float(np.mean(g.radius_at(self.ring_z))) * 2.0 * np.pi / g.n_per_ring
         self._kernel = np.ones((3, 3), np.uint8)
+        self._padded = np.full((g.n_rings + 2, g.n_per_ring + 2), -np.inf, dtype=np.float32)
 
     def extract(self, depths: np.ndarray, threshold: Optional[float] = None
                 ) -> Tuple[Contact, ...]:
@@ -121,16 +122,16 @@ class ContactExtractor:
     def _peaks(self, grid: np.ndarray, threshold: float) -> List[Tuple[int, int]]:
         """Peaks (ring, spoke) of at least ``threshold``, deepest first, one per hill."""
         n_rings, n_spokes = grid.shape
-        padded = np.full((n_rings + 2, n_spokes + 2), -np.inf, dtype=np.float32)
+        padded = self._padded                   # -inf border rows, wrapped columns
         centre = padded[1:-1, 1:-1]
         centre[...] = grid
         padded[1:-1, 0] = centre[:, -1]
         padded[1:-1, -1] = centre[:, 0]
         local_max = cv2.dilate(padded, self._kernel)[1:-1, 1:-1]
-        cand = np.argwhere((centre >= local_max) & (grid >= threshold))
-        order = np.argsort(-grid[cand[:, 0], cand[:, 1]], kind='stable')
+        cand_r, cand_k = np.nonzero((centre >= local_max) & (grid >= threshold))
+        order = np.argsort(-grid[cand_r, cand_k], kind='stable')
         kept: List[Tuple[int, int]] = []
-        for r, k in cand[order].tolist():
+        for r, k in zip(cand_r[order].tolist(), cand_k[order].tolist()):
             # A neighbour of a kept peak (a plateau) is the same hill; others need a dip.
             if any(abs(r - kr) <= 1 and min((k - kk) % n_spokes, (kk - k) % n_spokes) <= 1
                    for kr, kk in kept):
@@ -175,7 +176,7 @@ class ContactExtractor:
         norm = math.sqrt(1.0 + slope * slope)
         normal = np.array([-cos_p / norm, -sin_p / norm, slope / norm])
         rest = np.array([r * cos_p, r * sin_p, z])
-        nodes = tuple(np.sort(rows * n_spokes + cols).tolist())
+        nodes = tuple((rows * n_spokes + cols).tolist())     # ascending: rows, cols in order
         return Contact(location=np.array([(r - depth) * cos_p, (r - depth) * sin_p, z]),
                        rest_location=rest, normal=normal, depth=depth,
                        force=c.alpha_f * depth,               # Eq. 5

@@ -167,8 +167,8 @@ class MarkerDetector:
         # Components are labelled in raster order and the views are stacked, so each
         # view's components follow the previous view's: split the list where the labels
         # of the later views begin (checked; else by the centroids' rows).
-        firsts = [int(lab[e:].min(initial=count)) for e in ends[:-1]]
-        if all(int(lab[:e].max(initial=0)) < f for e, f in zip(ends[:-1], firsts)):
+        firsts = [int(lab[e:].min()) if e < lab.size else count for e in ends[:-1]]
+        if all(e == 0 or int(lab[:e].max()) < f for e, f in zip(ends[:-1], firsts)):
             bounds = [0] + [int(np.count_nonzero(keep[:f])) for f in firsts] + [cx.size]
         else:
             which = np.searchsorted(np.array(starts[1:-1]), cy, side='right')

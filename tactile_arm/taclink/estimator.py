@@ -163,9 +163,10 @@ class FrozenImageCheck:
         message's pixels are) is kept as it is; any other is copied.
         """
         last = self._last
+        middle = image.shape[0] // 2 if image.ndim else 0
         same = last is not None and last.shape == image.shape and last.dtype == image.dtype \
-            and cv2.norm(last[::7], image[::7], cv2.NORM_INF) == 0.0 \
-            and cv2.norm(last, image, cv2.NORM_INF) == 0.0   # a few rows first: cheap
+            and last[middle].tobytes() == image[middle].tobytes() \
+            and cv2.norm(last, image, cv2.NORM_INF) == 0.0   # one row first: cheap
         if same:
             self._repeats += 1
         else:
@@ -301,7 +302,7 @@ class TacLinkEstimator:
         ``hysteresis``: apply and update the loading/unloading state of this stream (as
         ``estimate`` does); otherwise the loading threshold alone, statelessly.
         """
-        depths = np.clip(np.asarray(depths, dtype=float), 0.0, None)
+        depths = np.maximum(np.asarray(depths, dtype=float), 0.0)
         if observed is None:
             observed = np.ones(depths.shape, dtype=bool)
         if hysteresis:

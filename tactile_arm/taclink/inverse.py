@@ -459,8 +459,7 @@ class GeometricInverse:
         # Fast path: a spoke whose n blobs each lie on their own ring's segment, in order.
         depth = self._radius - self._axial * np.tan(table)
         depth = np.minimum(np.maximum(depth, 0.0), self._max_depth)
-        simple = (counts == n) & np.all((table <= self._rest_hi) & (table >= self._bone_lo),
-                                        axis=1)
+        simple = (counts == n) & ((table <= self._rest_hi) & (table >= self._bone_lo)).all(1)
         hard = np.flatnonzero(~(simple[:n_spokes] & simple[n_spokes:]))
         self.last_fallback_spokes = 0
         if hard.size:
