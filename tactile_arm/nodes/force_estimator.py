@@ -17,6 +17,11 @@ Sources (``sources`` parameter), each a class below with its own inputs and para
   and the model -> force from ``J_c^T F = tau_ext`` (``TaxelContactEstimator``). Also publishes
   ``/contact/regions`` (PointCloud2, world: x, y, z, intensity_sum, normal_force, label, patch)
   and ``/contact/<patch>/regions`` (mono8 label image, as the taxel image).
+- ``taclink`` (:class:`TacLinkPath`, paper 001): both camera images -> markers -> nodal
+  displacements -> d_c (Eq. 2) -> f_c = alpha_f d_c (Eq. 5), latency-bounded (serialized
+  images, only the newest complete pair estimated). Alone, it keeps ``/joint_states``
+  serialized and reads only the positions nearest an image pair's stamp (no ``/joint_torques``,
+  no acceleration estimate).
 
 Bad input (an image of the wrong size, encoding or frame, NaN torques, joint states that miss
 joints, inputs that lag the newest input by more than ``max_input_age_s``) is refused, counted
