@@ -28,7 +28,7 @@ import numpy as np
 
 from tactile_arm.taclink.camera import FisheyeCamera, taclink_cameras
 from tactile_arm.taclink.contacts import ALPHA_F, Contact, ContactConfig, ContactExtractor
-from tactile_arm.taclink.detector import Blobs, detect_markers_many, DetectorConfig
+from tactile_arm.taclink.detector import Blobs, DetectorConfig, MarkerDetector
 from tactile_arm.taclink.geometry import BarrelGeometry
 from tactile_arm.taclink.inverse import GeometricInverse, InverseConfig
 from tactile_arm.taclink.renderer import ENCODING
@@ -54,6 +54,7 @@ class Fault(Enum):
     ALL_DARK = 'all_dark'
     FROZEN = 'frozen'
     TOO_FEW_MARKERS = 'too_few_markers'
+    MALFORMED = 'malformed'          # a serialized image that cannot be read
 
 
 @dataclass(frozen=True)
@@ -156,16 +157,24 @@ class FrozenImageCheck:
         self._repeats = 0
 
     def update(self, image: np.ndarray) -> bool:
-        """Record a frame; True when it is identical to each of the previous n_frames."""
+        """Record a frame; True when it is identical to each of the previous n_frames.
+
+        A frame that no one can change (a read-only view of ``bytes``, as a serialized
+        message's pixels are) is kept as it is; any other is copied.
+        """
         last = self._last
+        middle = image.shape[0] // 2 if image.ndim else 0
         same = last is not None and last.shape == image.shape and last.dtype == image.dtype \
-            and cv2.norm(last[::7], image[::7], cv2.NORM_INF) == 0.0 \
-            and cv2.norm(last, image, cv2.NORM_INF) == 0.0   # a few rows first: cheap
+            and last[middle].tobytes() == image[middle].tobytes() \
+            and cv2.norm(last, image, cv2.NORM_INF) == 0.0   # one row first: cheap
         if same:
             self._repeats += 1
         else:
             self._repeats = 0
-            if last is None or last.shape != image.shape or last.dtype != image.dtype:
+            if _immutable(image):
+                self._last = image
+            elif last is None or not last.flags.writeable or last.shape != image.shape \
+                    or last.dtype != image.dtype:
                 self._last = image.copy()
             else:
                 np.copyto(last, image)
@@ -178,6 +187,18 @@ class FrozenImageCheck:
     def reset(self) -> None:
         self._last = None
         self._repeats = 0
+
+
+def _immutable(image: np.ndarray) -> bool:
+    """True for a read-only array whose memory is a ``bytes`` object (nobody can change it)."""
+    if image.flags.writeable:
+        return False
+    base = image
+    while isinstance(base, np.ndarray):
+        base = base.base
+    if isinstance(base, memoryview):
+        base = base.obj
+    return isinstance(base, bytes)
 
 
 # --- the estimator --------------------------------------------------------------------------
@@ -193,6 +214,7 @@ class TacLinkEstimator:
         self.cameras = tuple(cameras) if cameras is not None else taclink_cameras(self.geometry)
         self.config = config or EstimatorConfig()
         self.detector_config = detector_config or DetectorConfig()
+        self._detector = MarkerDetector(self.detector_config)
         if depth_model is None:
             depth_model = GeometricInverse(self.geometry, self.cameras, self.config.inverse)
         self.depth_model = depth_model
@@ -243,8 +265,8 @@ class TacLinkEstimator:
                                           f'image identical to the previous '
                                           f'{self._frozen[i].repeats} frames'))
             good.append(i)
-        found = detect_markers_many([images[i] for i in good], self.detector_config,
-                                    [self.rois[i] for i in good]) if good else ()
+        found = self._detector.detect_many([images[i] for i in good],
+                                           [self.rois[i] for i in good]) if good else ()
         for i, b in zip(good, found):
             blobs[i] = b
             name = self.cameras[i].name
@@ -280,7 +302,7 @@ class TacLinkEstimator:
         ``hysteresis``: apply and update the loading/unloading state of this stream (as
         ``estimate`` does); otherwise the loading threshold alone, statelessly.
         """
-        depths = np.clip(np.asarray(depths, dtype=float), 0.0, None)
+        depths = np.maximum(np.asarray(depths, dtype=float), 0.0)
         if observed is None:
             observed = np.ones(depths.shape, dtype=bool)
         if hysteresis:
