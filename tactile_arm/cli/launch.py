@@ -284,7 +284,11 @@ def launch_main(args) -> int:
             recorder = ProcessGroup(colour)
             recorder.start('recorder', record_command(args.record, args.record_compression),
                            env)
-            wait_for_recorder(recorder, RECORDER_START_S)
+            try:
+                wait_for_recorder(recorder, RECORDER_START_S)
+            except LaunchError as error:
+                print(f'tactile-arm launch: {error}', file=sys.stderr, flush=True)
+                return 1
         for n in nodes:
             group.start(n.name, n.command(exe_dir), env)
         print(f'[launch] {args.scenario}: started {", ".join(group.procs)}'

@@ -65,3 +65,19 @@ def test_launch_refuses_unknown_scenarios_and_arguments(procs):
     assert out.returncode == 2 and 'nowhere' in out.stderr
     out = procs.run(tactile_arm_cmd() + ['launch', 'ur5e_taclink', 'colour:=red'], timeout=30)
     assert out.returncode == 2 and 'unknown launch arguments' in out.stderr
+
+
+def test_launch_record_refuses_an_existing_directory_and_a_recorder_that_cannot_start(procs,
+                                                                                     tmp_path):
+    existing = tmp_path / 'bag'
+    existing.mkdir()
+    out = procs.run(tactile_arm_cmd() + ['launch', 'ur5e_taclink', '--record', str(existing)],
+                    timeout=60)
+    assert out.returncode == 2 and 'already exists' in out.stderr
+    blocked = tmp_path / 'file'
+    blocked.write_text('not a directory')
+    out = procs.run(tactile_arm_cmd() + ['launch', 'ur5e_taclink', '--record',
+                                         str(blocked / 'bag')], timeout=60)
+    assert out.returncode == 1, out.stdout + out.stderr
+    assert 'the recorder exited with code' in out.stderr and 'before it started' in out.stderr
+    assert '[launch] ur5e_taclink: started' not in out.stdout     # no node was started
