@@ -51,8 +51,8 @@ class NodeAction:
             cmd += ['-r', f'__ns:={self.namespace}']
         for f in self.params_files:
             cmd += ['--params-file', f]
-        for k, v in self.params:
-            cmd += ['-p', f'{k}:={v}']
+        for k, v in self.params:      # rcl parses the value as YAML: '' for an empty string
+            cmd += ['-p', f'{k}:={v}' if v != '' else f"{k}:=''"]
         return cmd + self.ros_args
 
 

@@ -186,6 +186,19 @@ def _angle_deg(a: np.ndarray, b: np.ndarray) -> Optional[float]:
     return math.degrees(math.acos(min(1.0, max(-1.0, float(a @ b) / (na * nb)))))
 
 
+def trial_start_positions(cfg: WholeArmTrialConfig) -> np.ndarray:
+    """The arm's start pose: the experiment pose with the driven joint ``approach_rad`` before
+    the touch, shifted back by a seeded amount of up to one skin frame of travel (so that
+    trials meet the post at different phases of the 100 Hz frames). The graph run starts the
+    driver here too (its ``start_positions``)."""
+    rng = np.random.default_rng(cfg.seed)
+    jitter = rng.uniform(0.0, cfg.speed / cfg.pipeline.skin_rate_hz)
+    q0 = np.array(EXPERIMENT_POSE, dtype=float)
+    q0[list(SCENARIOS[cfg.world.scenario].joints).index(cfg.driven_joint)] -= \
+        cfg.approach_rad + jitter
+    return q0
+
+
 def run_whole_arm_trial(cfg: WholeArmTrialConfig) -> WholeArmTrialResult:
     """Run one trial; the metrics come from the ground-truth contact force."""
     wall0 = time.perf_counter()
@@ -200,13 +213,7 @@ def run_whole_arm_trial(cfg: WholeArmTrialConfig) -> WholeArmTrialResult:
     controller = CollisionController(controller_config(values), kinematics)
     world.set_obstacle_position(obstacle_position(cfg.contact_link))
     j = joints.index(cfg.driven_joint)
-    # start before the touch; the seed shifts the start by up to one skin frame of travel, so
-    # that trials meet the post at different phases of the 100 Hz frames
-    rng = np.random.default_rng(cfg.seed)
-    jitter = rng.uniform(0.0, cfg.speed / cfg.pipeline.skin_rate_hz)
-    q0 = np.array(EXPERIMENT_POSE, dtype=float)
-    q0[j] -= cfg.approach_rad + jitter
-    world.set_joint_positions(q0)
+    world.set_joint_positions(trial_start_positions(cfg))
     base = cfg.pipeline
     pipeline = WholeArmPipeline(
         replace(base, taxels=replace(base.taxels, seed=(base.taxels.seed or 0) + 10 * cfg.seed),

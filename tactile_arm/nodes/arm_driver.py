@@ -31,7 +31,8 @@ from tactile_arm.ros.conversions import joint_state, point_cloud, to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, STREAM
-from tactile_arm.sim.driver_config import ARM_DRIVER_PARAMS, world_config
+from tactile_arm.sim.driver_config import (
+    ARM_DRIVER_PARAMS, check_driver_params, start_positions, world_config)
 from tactile_arm.sim.velocity_loop import ProtectiveStopConfig
 from tactile_arm.sim.world import ArmWorld
 
@@ -64,8 +65,12 @@ class ArmDriver(Node):
 
     def __init__(self) -> None:
         super().__init__('arm_driver')
-        self.params = declare(self, ARM_DRIVER_PARAMS, on_change=self.parameters_changed)
+        self.params = declare(self, ARM_DRIVER_PARAMS, on_change=self.parameters_changed,
+                              check=check_driver_params)
         self.world = ArmWorld(world_config(self.params))
+        self.start_q = start_positions(self.params)     # None: the model's start pose
+        if self.start_q is not None:
+            self.world.set_joint_positions(self.start_q)
         spec = self.world.spec
         self.counts = diag.Counts()
         self.joint_names = list(spec.joints)
@@ -185,6 +190,8 @@ class ArmDriver(Node):
 
     def reset_world_callback(self, request, response):
         self.world.reset()
+        if self.start_q is not None:
+            self.world.set_joint_positions(self.start_q)
         self._reanchor()
         response.success = True
         response.message = f'world reset to the start pose at t={self.world.time:.3f} s'

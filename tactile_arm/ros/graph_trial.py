@@ -17,6 +17,12 @@ slower driver gives the five processes on a 2-core machine the headroom the 1 kH
 without changing what is simulated. Messages are kept raw on arrival and decoded after the run,
 so the observer costs the graph little. ``record`` also writes the run as a rosbag2 bag
 (``launch --record``).
+
+:func:`watch_graph` is the common part (launch, wait for the streams, start the operator by
+setting teleop's ``profile_file``, watch, stop); :func:`run_whole_arm_graph_trial` runs the
+whole-arm collision trial (``launch/whole_arm_collision.launch.yaml``: the taxel + torque force
+vector into the controller on the 4-DOF arm, the post of ``whole_arm_4dof_obstacle`` as the
+gauge) as ``tactile_arm/experiments/whole_arm_collision.py`` measures it.
 """
 
 from dataclasses import dataclass, field
@@ -146,14 +152,11 @@ def _first_double(raw: bytes) -> float:
 READY_MESSAGES = {'gauge': 50, 'command': 50, 'joints': 100, 'teleop': 50}
 
 
-def wait_until_ready(executor, node, raw: Dict[str, List[bytes]], proc: subprocess.Popen,
-                     log_path: Path, cfg: GraphTrialConfig) -> None:
-    """Until every stream the trial needs is flowing to this observer (the soft link: the
-    contact estimate too), so that nothing of the trial is missed; RuntimeError on timeout."""
-    need = dict(READY_MESSAGES)
-    if cfg.link == 'soft':
-        need['wrench'] = 20
-    deadline = time.monotonic() + cfg.startup_timeout
+def wait_until_ready(executor, raw: Dict[str, List[bytes]], proc: subprocess.Popen,
+                     log_path: Path, need: Dict[str, int], timeout: float) -> None:
+    """Until every stream the trial needs (``need``: messages per key of ``raw``) is flowing to
+    this observer, so that nothing of the trial is missed; RuntimeError on timeout."""
+    deadline = time.monotonic() + timeout
     marks = {k: len(raw[k]) for k in need}
     while True:
         executor.spin_once(timeout_sec=0.05)
@@ -164,7 +167,7 @@ def wait_until_ready(executor, node, raw: Dict[str, List[bytes]], proc: subproce
             return
         if time.monotonic() > deadline:
             short = {k: len(raw[k]) - marks[k] for k in need}
-            raise RuntimeError(f'the graph did not come up within {cfg.startup_timeout:.0f} s '
+            raise RuntimeError(f'the graph did not come up within {timeout:.0f} s '
                                f'(messages seen: {short}):\n'
                                + log_path.read_text(errors='replace')[-3000:])
 
@@ -192,14 +195,28 @@ def set_profile(executor, node, profile: str, timeout: float) -> None:
         raise RuntimeError(f'teleop refused profile {profile}: {result.reason}')
 
 
-def run_graph_trial(cfg: GraphTrialConfig = GraphTrialConfig(),
-                    progress: Optional[Callable[[float], None]] = None) -> GraphTrial:
-    """Launch the graph, watch one trial, stop the graph; raises RuntimeError if the graph
-    does not come up or a node dies (the launch log is in the message)."""
+@dataclass
+class _Watched:
+    """The raw messages of one watched run (decoded by :func:`_series`)."""
+
+    raw: Dict[str, List[bytes]]
+    modes: List[Tuple[float, str]]
+    stops: List[bool]
+    t_first: float
+    launch_log: str
+
+
+def watch_graph(command: List[str], profile: str, need: Dict[str, int], sim_duration: float,
+                startup_timeout: float, force_topic: str = '/ground_truth/gauge_wrench',
+                progress: Optional[Callable[[float], None]] = None) -> _Watched:
+    """Launch ``command`` (the graph, teleop on a hold profile), wait until the streams of
+    ``need`` flow, start the operator (teleop ``profile_file`` := ``profile``), watch
+    ``sim_duration`` s of sim time from its first non-zero command, stop the graph; raises
+    RuntimeError if the graph does not come up or a node dies (the launch log is in the
+    message). ``force_topic`` is the force the metrics use (key 'gauge')."""
     import rclpy
     from geometry_msgs.msg import WrenchStamped
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Bool, Float64MultiArray, String
 
@@ -207,10 +224,9 @@ def run_graph_trial(cfg: GraphTrialConfig = GraphTrialConfig(),
     from tactile_arm.ros.qos import COMMAND, LATCHED, STREAM
 
     ensure_ament_prefix()
-    wall0 = time.monotonic()
     log_path = Path(os.environ.get('TMPDIR', '/tmp')) / f'tactile_arm_graph_trial_{os.getpid()}.log'
     log = open(log_path, 'wb')
-    proc = subprocess.Popen(launch_command(cfg), stdout=log, stderr=subprocess.STDOUT,
+    proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT,
                             env=child_env(), start_new_session=True, stdin=subprocess.DEVNULL)
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -225,8 +241,7 @@ def run_graph_trial(cfg: GraphTrialConfig = GraphTrialConfig(),
     def keep(key: str):
         return lambda data: raw[key].append(data)
 
-    node.create_subscription(WrenchStamped, '/ground_truth/gauge_wrench', keep('gauge'),
-                             STREAM, raw=True)
+    node.create_subscription(WrenchStamped, force_topic, keep('gauge'), STREAM, raw=True)
     node.create_subscription(JointState, '/admittance_controller/commanded_velocity',
                              keep('command'), STREAM, raw=True)
     node.create_subscription(WrenchStamped, '/contact/wrench', keep('wrench'), STREAM, raw=True)
@@ -244,10 +259,10 @@ def run_graph_trial(cfg: GraphTrialConfig = GraphTrialConfig(),
     node.create_subscription(Bool, '/arm_driver/protective_stop',
                              lambda m: stops.append(bool(m.data)), LATCHED)
     try:
-        wait_until_ready(executor, node, raw, proc, log_path, cfg)
-        set_profile(executor, node, PROFILES[cfg.speed], cfg.startup_timeout)
+        wait_until_ready(executor, raw, proc, log_path, need, startup_timeout)
+        set_profile(executor, node, profile, startup_timeout)
         t_first = None          # sim time of the joint state when the operator began
-        deadline = time.monotonic() + cfg.startup_timeout
+        deadline = time.monotonic() + startup_timeout
         seen_teleop = len(raw['teleop'])
         while True:
             executor.spin_once(timeout_sec=0.02)
@@ -255,18 +270,18 @@ def run_graph_trial(cfg: GraphTrialConfig = GraphTrialConfig(),
                 raise RuntimeError(f'the graph exited ({proc.returncode}) during the trial:\n'
                                    + log_path.read_text(errors='replace')[-3000:])
             if t_first is None:
-                moving = [r for r in raw['teleop'][seen_teleop:] if _first_double(r) != 0.0]
+                moving = [r for r in raw['teleop'][seen_teleop:] if _first_nonzero(r)]
                 seen_teleop = len(raw['teleop'])
                 if moving:
                     t_first = _stamp_s(raw['joints'][-1])
                 elif time.monotonic() > deadline:
                     raise RuntimeError('the operator\'s profile did not start within '
-                                       f'{cfg.startup_timeout:.0f} s')
+                                       f'{startup_timeout:.0f} s')
                 continue
             t_now = _stamp_s(raw['joints'][-1])
             if progress is not None:
-                progress(min(1.0, (t_now - t_first) / cfg.sim_duration))
-            if t_now - t_first >= cfg.sim_duration:
+                progress(min(1.0, (t_now - t_first) / sim_duration))
+            if t_now - t_first >= sim_duration:
                 break
     finally:
         executor.shutdown()
@@ -276,45 +291,172 @@ def run_graph_trial(cfg: GraphTrialConfig = GraphTrialConfig(),
         log.close()
     launch_log = log_path.read_text(errors='replace')
     log_path.unlink(missing_ok=True)
+    return _Watched(raw, modes, stops, t_first, launch_log)
 
-    gauge = [deserialize_message(r, WrenchStamped) for r in raw['gauge']]
-    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in gauge])
-    force = np.array([math.hypot(m.wrench.force.x, m.wrench.force.y, m.wrench.force.z)
-                      for m in gauge])
-    order = np.argsort(t, kind='stable')
-    t, force = t[order], force[order]
-    keep_t = np.r_[True, np.diff(t) > 0.0]             # one sample per stamp
+
+def _first_nonzero(raw: bytes) -> bool:
+    """Whether a Float64MultiArray command moves any joint."""
+    first = _first_double(raw)
+    if first != 0.0 and not math.isnan(first):
+        return True
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Float64MultiArray
+    return any(v != 0.0 for v in deserialize_message(raw, Float64MultiArray).data)
+
+
+def _wrench_series(raws: List[bytes]) -> Tuple[np.ndarray, np.ndarray]:
+    """(sorted stamps, |force|) of raw WrenchStamped messages."""
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.serialization import deserialize_message
+    msgs = [deserialize_message(r, WrenchStamped) for r in raws]
+    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs])
+    f = np.array([math.hypot(m.wrench.force.x, m.wrench.force.y, m.wrench.force.z)
+                  for m in msgs])
+    o = np.argsort(t, kind='stable')
+    return t[o], f[o]
+
+
+def _joint_series(raws: List[bytes], field_name: str, index: int
+                  ) -> Tuple[np.ndarray, np.ndarray]:
+    """(sorted stamps, one joint's ``velocity``/``position``) of raw JointState messages."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    msgs = [deserialize_message(r, JointState) for r in raws]
+    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs])
+    v = np.array([getattr(m, field_name)[index] if len(getattr(m, field_name)) > index
+                  else math.nan for m in msgs])
+    o = np.argsort(t, kind='stable')
+    return t[o], v[o]
+
+
+def _series(w: _Watched, joint: int) -> Dict[str, np.ndarray]:
+    """The watched run at the force samples from the operator's start: t, force, the joint's
+    commanded velocity (held), the estimate (held, NaN before the first), engaged (held
+    modes); the joint's /joint_states velocity at its own stamps."""
+    t, force = _wrench_series(w.raw['gauge'])
+    keep_t = np.r_[True, np.diff(t) > 0.0] if t.size else np.zeros(0, bool)  # one per stamp
     t, force = t[keep_t], force[keep_t]
-    commands = [deserialize_message(r, JointState) for r in raw['command']]
-    ct = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in commands])
-    cv = np.array([m.velocity[0] if len(m.velocity) else math.nan for m in commands])
-    o = np.argsort(ct, kind='stable')
-    commanded = _held(t, ct[o], cv[o], 0.0)
-    wrenches = [deserialize_message(r, WrenchStamped) for r in raw['wrench']]
-    wt = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in wrenches])
-    wf = np.array([math.hypot(m.wrench.force.x, m.wrench.force.y, m.wrench.force.z)
-                   for m in wrenches])
-    o = np.argsort(wt, kind='stable')
-    estimated = _held(t, wt[o], wf[o], math.nan)
-    joints = [deserialize_message(r, JointState) for r in raw['joints']]
-    jt = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in joints])
-    jv = np.array([m.velocity[0] for m in joints])
-    window = t >= t_first
+    ct, cv = _joint_series(w.raw['command'], 'velocity', joint)
+    commanded = _held(t, ct, cv, 0.0)
+    wt, wf = _wrench_series(w.raw['wrench'])
+    estimated = _held(t, wt, wf, math.nan)
+    jt, jv = _joint_series(w.raw['joints'], 'velocity', joint)
+    window = t >= w.t_first
     t, force, commanded, estimated = t[window], force[window], commanded[window], \
         estimated[window]
-    mode_t = np.array([m[0] for m in modes])
-    mode_engaged = np.array([m[1] in ENGAGED_MODES for m in modes], dtype=float)
+    mode_t = np.array([m[0] for m in w.modes])
+    mode_engaged = np.array([m[1] in ENGAGED_MODES for m in w.modes], dtype=float)
     engaged = _held(t, mode_t, mode_engaged, 0.0) > 0.5
-    metrics = collision_metrics(t, force, engaged=engaged)      # as the batch (engaged modes)
+    return {'t': t, 'force': force, 'commanded': commanded, 'estimated': estimated,
+            'engaged': engaged, 'joint_t': jt, 'joint_velocity': jv}
+
+
+def _counts(w: _Watched) -> Dict[str, int]:
+    counts = {k: len(v) for k, v in w.raw.items()}
+    counts['fail_safe_trips'] = w.launch_log.count('fail-safe: ')
+    counts['protective_stop'] = int(any(w.stops))
+    return counts
+
+
+def run_graph_trial(cfg: GraphTrialConfig = GraphTrialConfig(),
+                    progress: Optional[Callable[[float], None]] = None) -> GraphTrial:
+    """Launch the graph, watch one trial, stop the graph; raises RuntimeError if the graph
+    does not come up or a node dies (the launch log is in the message)."""
+    wall0 = time.monotonic()
+    need = dict(READY_MESSAGES)
+    if cfg.link == 'soft':
+        need['wrench'] = 20
+    w = watch_graph(launch_command(cfg), PROFILES[cfg.speed], need, cfg.sim_duration,
+                    cfg.startup_timeout, progress=progress)
+    s = _series(w, 0)
+    metrics = collision_metrics(s['t'], s['force'], engaged=s['engaged'])   # as the batch
     release = None
     if cfg.link == 'soft':
         from tactile_arm.experiments.collision import taclink_settings
-        s = taclink_settings()
-        release = collision_metrics(t, force, engaged=engaged,
-                                    recovery_threshold=max(0.05, s.alpha_f_N_per_m
-                                                           * s.contact_off_threshold_m))
-    counts = {k: len(v) for k, v in raw.items()}
-    counts['fail_safe_trips'] = launch_log.count('fail-safe: ')
-    counts['protective_stop'] = int(any(stops))
-    return GraphTrial(cfg, t, force, commanded, estimated, jt, jv, metrics, release, counts,
-                      engaged, modes, launch_log, time.monotonic() - wall0)
+        st = taclink_settings()
+        release = collision_metrics(s['t'], s['force'], engaged=s['engaged'],
+                                    recovery_threshold=max(0.05, st.alpha_f_N_per_m
+                                                           * st.contact_off_threshold_m))
+    return GraphTrial(cfg, s['t'], s['force'], s['commanded'], s['estimated'], s['joint_t'],
+                      s['joint_velocity'], metrics, release, _counts(w), s['engaged'],
+                      w.modes, w.launch_log, time.monotonic() - wall0)
+
+
+# --- the whole-arm collision trial (papers 000 + 001) ------------------------------------------
+
+WHOLE_ARM_HOLD_PROFILE = 'whole_arm_hold_still.yaml'
+WHOLE_ARM_PROFILES = {('upper_arm', 0.2): 'whole_arm_upper_arm_0p2.yaml'}
+WHOLE_ARM_DRIVEN_INDEX = {'upper_arm': 0}      # shoulder_pitch in /joint_states order
+
+
+@dataclass(frozen=True)
+class WholeArmGraphConfig:
+    """``tactile-arm launch whole_arm_collision teleop:=true``: one trial of the batch's
+    ``whole_arm_collision`` through the graph (the post at its MJCF pose: the upper arm)."""
+
+    contact_link: str = 'upper_arm'
+    speed: float = 0.2                 # rad/s of the driven joint: one of WHOLE_ARM_PROFILES
+    strategy: str = 'reactive'
+    start_positions: Tuple[float, ...] = ()   # the driver's start pose; (): the model's
+    real_time_factor: float = 0.25
+    sim_duration: float = 1.5          # s of sim time from the operator's first command
+    startup_timeout: float = 120.0
+    extra_sets: Tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if (self.contact_link, self.speed) not in WHOLE_ARM_PROFILES:
+            raise ValueError(f'({self.contact_link}, {self.speed}): a teleop profile exists '
+                             f'for {sorted(WHOLE_ARM_PROFILES)}')
+        if not (0.01 <= self.real_time_factor <= 10.0):
+            raise ValueError('real_time_factor must be in [0.01, 10]')
+        if not (self.sim_duration > 0.0 and math.isfinite(self.sim_duration)):
+            raise ValueError('sim_duration must be > 0')
+        if not all(math.isfinite(v) for v in self.start_positions):
+            raise ValueError('start_positions must be finite')
+
+
+def whole_arm_launch_command(cfg: WholeArmGraphConfig) -> List[str]:
+    cmd = [sys.executable, '-m', 'tactile_arm.cli.main', 'launch', 'whole_arm_collision',
+           'teleop:=true', f'profile:={WHOLE_ARM_HOLD_PROFILE}', f'strategy:={cfg.strategy}']
+    if cfg.start_positions:
+        cmd.append('start_positions:=' + ','.join(repr(float(v)) for v in cfg.start_positions))
+    cmd += ['--color', 'never', '--set', f'arm_driver.real_time_factor={cfg.real_time_factor}']
+    for item in cfg.extra_sets:
+        cmd += ['--set', item]
+    return cmd
+
+
+@dataclass
+class WholeArmGraphTrial:
+    """What the whole-arm graph published (sim time, s, from the operator's start)."""
+
+    config: WholeArmGraphConfig
+    t: np.ndarray                      # gauge (post) sample times
+    gauge_force: np.ndarray            # N, |/ground_truth/gauge_wrench|: the force on the post
+    commanded_velocity: np.ndarray     # rad/s, the driven joint's qd_d held at t
+    estimated_force: np.ndarray        # N, |/contact/wrench| held at t (NaN: none yet)
+    engaged: np.ndarray
+    joint_t: np.ndarray
+    actual_velocity: np.ndarray        # rad/s, the driven joint from /joint_states
+    metrics: CollisionMetrics
+    modes: List[Tuple[float, str]]
+    counts: Dict[str, int]
+    launch_log: str
+    wall_s: float
+
+
+def run_whole_arm_graph_trial(cfg: WholeArmGraphConfig = WholeArmGraphConfig(),
+                              progress: Optional[Callable[[float], None]] = None
+                              ) -> WholeArmGraphTrial:
+    """Launch whole_arm_collision, watch one trial, stop it; measured with the batch's metrics
+    (``collision_metrics`` of the force on the post, with the controller's engaged modes)."""
+    wall0 = time.monotonic()
+    need = dict(READY_MESSAGES, wrench=20)
+    w = watch_graph(whole_arm_launch_command(cfg), WHOLE_ARM_PROFILES[(cfg.contact_link,
+                                                                       cfg.speed)],
+                    need, cfg.sim_duration, cfg.startup_timeout, progress=progress)
+    s = _series(w, WHOLE_ARM_DRIVEN_INDEX[cfg.contact_link])
+    metrics = collision_metrics(s['t'], s['force'], engaged=s['engaged'])
+    return WholeArmGraphTrial(cfg, s['t'], s['force'], s['commanded'], s['estimated'], s['engaged'], s['joint_t'],
+                              s['joint_velocity'], metrics, w.modes, _counts(w), w.launch_log,
+                              time.monotonic() - wall0)

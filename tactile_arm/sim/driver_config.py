@@ -1,6 +1,7 @@
 """Parameters of the ``arm_driver`` node (specs with ranges) and their mapping to the sim."""
 
-from typing import Any, Mapping
+import math
+from typing import Any, List, Mapping, Optional
 
 from tactile_arm.params import ParamSpec
 from tactile_arm.sim.world import SCENARIOS, WorldConfig
@@ -10,6 +11,9 @@ ARM_DRIVER_PARAMS = (
               choices=tuple(sorted(SCENARIOS)), read_only=True),
     ParamSpec('link', 'soft', 'Extended link of ur5e_taclink: soft TacLink or the stiff pipe',
               choices=('soft', 'stiff'), read_only=True),
+    ParamSpec('start_positions', '',
+              "Start joint positions (rad, comma-separated, in /joint_states order), also "
+              "after ~/reset_world; '': the model's start pose", read_only=True),
     ParamSpec('physics_rate_hz', 1000.0, 'Physics steps per simulated second',
               min_value=100.0, max_value=5000.0, read_only=True),
     ParamSpec('mode', 'realtime', 'realtime: wall-clock paced; lockstep: a step per command',
@@ -45,6 +49,31 @@ ARM_DRIVER_PARAMS = (
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics',
               min_value=0.1, max_value=10.0),
 )
+
+
+def start_positions(values: Mapping[str, Any]) -> Optional[List[float]]:
+    """The ``start_positions`` parameter as joint positions (None: the model's start pose);
+    ValueError with the reason for a wrong count or a non-number."""
+    text = str(values.get('start_positions', '')).strip()
+    if not text:
+        return None
+    joints = SCENARIOS[values['scenario']].joints
+    try:
+        q = [float(v) for v in text.split(',')]
+    except ValueError:
+        raise ValueError(f'start_positions {text!r}: comma-separated numbers') from None
+    if len(q) != len(joints) or not all(math.isfinite(v) for v in q):
+        raise ValueError(f'start_positions {text!r}: {len(joints)} finite numbers, one per '
+                         f'joint of {values["scenario"]} ({", ".join(joints)})')
+    return q
+
+
+def check_driver_params(values: Mapping[str, Any]) -> Optional[str]:
+    try:
+        start_positions(values)
+    except ValueError as exc:
+        return str(exc)
+    return None
 
 
 def world_config(values: Mapping[str, Any]) -> WorldConfig:

@@ -52,9 +52,13 @@ def test_cross_parameter_rules_are_refused_with_a_reason():
 def test_shipped_profiles_load_and_resolve_by_name():
     names = sorted(p.name for p in (ROOT / 'config' / 'teleop_profiles').glob('*.yaml'))
     assert 'toward_fixture_0p2.yaml' in names
-    for name in names:
+    for name in names:      # UR5e profiles: 6 joints; the 4-DOF whole arm's: whole_arm_*
         profile = load_profile(ROOT / 'config' / 'teleop_profiles' / name)
-        assert profile.n_joints == 6
+        assert profile.n_joints == (4 if name.startswith('whole_arm_') else 6), name
+    upper = load_profile(resolve_profile('whole_arm_upper_arm_0p2.yaml'))
+    np.testing.assert_allclose(upper.velocity(0.5), [0.2, 0, 0, 0])   # J1 lifts into the post
+    np.testing.assert_allclose(load_profile(resolve_profile('whole_arm_hold_still.yaml'))
+                               .velocity(5.0), [0, 0, 0, 0])
     toward = load_profile(resolve_profile('toward_fixture_0p2.yaml'))
     np.testing.assert_allclose(toward.velocity(0.5), [0.2, 0, 0, 0, 0, 0])   # + toward gauge
     values = defaults(TELEOP_PARAMS)
@@ -109,3 +113,21 @@ def test_launch_starts_the_teleop_only_when_asked():
     assert ('use_sim_time', 'true') in by_name['teleop'].params
     with pytest.raises(LaunchError, match='not true/false'):
         parse_launch(path, {'teleop': 'maybe'})
+
+
+def test_whole_arm_collision_launch_wires_the_taxel_path_into_the_controller():
+    path = ROOT / 'launch' / 'whole_arm_collision.launch.yaml'
+    names = [n.name for n in parse_launch(path, {})]
+    assert names == ['arm_driver', 'taxel_skin', 'torque_sensors', 'force_estimator',
+                     'admittance_controller']
+    nodes = {n.name: n for n in parse_launch(path, {'teleop': 'true',
+                                                    'start_positions': '1.55,0,0,0'})}
+    assert ('scenario', 'whole_arm_4dof_obstacle') in nodes['arm_driver'].params
+    assert ('start_positions', '1.55,0,0,0') in nodes['arm_driver'].params
+    assert ('model', 'whole_arm_4dof_obstacle') in nodes['force_estimator'].params
+    assert ('n_joints', '4') in nodes['teleop'].params
+    assert any(f.endswith('admittance_controller_whole_arm.yaml')
+               for f in nodes['admittance_controller'].params_files)
+    for name, node in nodes.items():
+        if name != 'arm_driver':
+            assert ('use_sim_time', 'true') in node.params, name

@@ -7,7 +7,8 @@ import yaml
 
 from tactile_arm.cli.param import NODE_SPECS, node_specs
 from tactile_arm.params import ParamSpec, validate, validate_all
-from tactile_arm.sim.driver_config import ARM_DRIVER_PARAMS, world_config
+from tactile_arm.sim.driver_config import (
+    ARM_DRIVER_PARAMS, check_driver_params, start_positions, world_config)
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -59,3 +60,13 @@ def test_arm_driver_defaults_build_a_world_config():
     for spec in ARM_DRIVER_PARAMS:
         assert validate(spec, spec.default) is None, spec.name
         assert spec.description
+
+
+def test_arm_driver_start_positions_one_per_joint_of_the_scenario():
+    values = {s.name: s.default for s in ARM_DRIVER_PARAMS}
+    assert start_positions(values) is None and check_driver_params(values) is None
+    whole = dict(values, scenario='whole_arm_4dof_obstacle', start_positions='1.55, 0, 0,0')
+    assert start_positions(whole) == [1.55, 0.0, 0.0, 0.0]
+    assert '4 finite numbers' in check_driver_params(dict(whole, start_positions='1.55,0,0'))
+    assert 'comma-separated' in check_driver_params(dict(whole, start_positions='1.55,x,0,0'))
+    assert '4 finite numbers' in check_driver_params(dict(whole, start_positions='nan,0,0,0'))
