@@ -21,20 +21,20 @@ camera_calibrations:
 - taclink_cam1.yaml
 contact_force_threshold_N: 0.2702
 calibration:
-  command: tactile-arm calibrate taclink --json taclink_calibration.json --plot
-    docs/taclink_calibration.png --write-config
+  command: tactile-arm calibrate taclink --json taclink_calibration.json --plot docs/taclink_calibration.png
+    --write-config
   date: '2026-12-13'
   figures:
     alpha_f_N_per_m: 54.0442
     min_depth_mm: 5.0754
     min_force_N: 0.2192
     release_depth_mm: 2.9207
-    depth_rms_error_mm: 0.2564
+    depth_rms_error_mm: 0.2127
     region_force_deviation_pct: 3.6145
     region_compare_depth_mm: 23.0
     force_at_5mm_N: 0.2192
     force_at_max_depth_N: 1.402
-    location_error_mean_mm: 1.195
+    location_error_mean_mm: 1.0636
   skin_constants:
     NODE_MASS: 0.002
     NODE_STIFFNESS: 2.6

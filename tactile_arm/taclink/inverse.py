@@ -25,6 +25,13 @@ indistinguishable from one hidden ring and a shallower neighbour). A spoke whose
 lie on their own rings' segments takes them directly (fast path); only the others are
 evaluated, all at once as small arrays.
 
+Evidence across spokes. The skin is one body (the paper's Sec. II-B: the displacements of one
+finite-element mesh's nodes, Eq. 1), so neighbouring spokes' depths are alike. A spoke whose
+joint costs leave several readings near-tied (within ``neighbour_margin``; a faint marker
+missed at the far end of a field, say) is decided in a second pass by adding to each of those
+readings ``neighbour_per_mm`` per mm of its difference from the closer neighbour spoke's
+observed first-pass depths.
+
 Fusion. Where both cameras see a node their depths are averaged by precision if they agree,
 else the smaller is kept (a wrongly associated blob implies too deep a marker). A node that no
 camera sees takes the weighted mean of its observed neighbours.
@@ -65,6 +72,9 @@ class InverseConfig:
     retry_cost: float = 4.0              # joint cost above which two blocks are tried
     hidden_excess_cap: float = 1.0       # cost at most of a hidden ring the other camera
                                          # sees deeper than its crest allows (per ring)
+    neighbour_margin: float = 1.0        # joint costs within this of the best are near-tied
+    neighbour_per_mm: float = 0.5        # cost of a near-tied reading's difference from the
+                                         # closer azimuthal neighbour spoke (0: off)
 
     def __post_init__(self) -> None:
         if not 0.0 < self.field_fraction <= 1.0:
@@ -75,7 +85,7 @@ class InverseConfig:
                 raise ValueError(f'{name} must be positive')
         for name in ('occlusion_margin_px', 'disagreement_per_mm', 'prior_per_mm',
                      'lost_marker_cost', 'fallback_cost', 'extra_block_cost', 'retry_cost',
-                     'hidden_excess_cap'):
+                     'hidden_excess_cap', 'neighbour_margin', 'neighbour_per_mm'):
             if getattr(self, name) < 0.0:
                 raise ValueError(f'{name} must be >= 0')
 
@@ -232,6 +242,8 @@ class GeometricInverse:
                 cam * g.n_nodes + orders[cam][None, :] * n_spokes + np.arange(n_spokes)[:, None]
         self._node_of = node_of.ravel()
         self._weights2 = np.stack(self._weights)
+        self._spoke_weights = self._weights2.reshape(2, n_rings, n_spokes).transpose(0, 2, 1)
+        self._ring_cols = np.concatenate([orders[0], n_rings + orders[1]])
         signs, offsets = zip(*self._azimuth)
         self._spoke_scale = np.array(signs) / self._dphi
         self._spoke_offset = np.array(offsets)
@@ -378,11 +390,12 @@ class GeometricInverse:
         return depth, cost, bound
 
     def _associate(self, ext: np.ndarray, counts: np.ndarray, spokes: np.ndarray,
-                   two_blocks: bool) -> Tuple[list, np.ndarray]:
+                   two_blocks: bool) -> Tuple[list, np.ndarray, Tuple[np.ndarray, ...]]:
         """Choose both cameras' hypotheses jointly on the given azimuth spokes.
 
         ``ext``: the spoke table behind its +inf column. Returns each camera's chosen
-        depths (spokes, n) and the joint cost per spoke.
+        depths (spokes, n), the joint cost per spoke and the candidates (depths and hidden
+        bounds (2 spokes, H, n), joint costs (spokes, H * H)) for the neighbour pass.
         """
         n_spokes = self.n_spokes
         m = spokes.size
@@ -411,7 +424,88 @@ class GeometricInverse:
         i0, i1 = np.divmod(best, h)
         self.last_fallback_spokes = int((i0 == h - 1).sum() + (i1 == h - 1).sum())
         pick = np.arange(m)
-        return [h_depth[pick, i0], h_depth[pick + m, i1]], flat[pick, best]
+        return ([h_depth[pick, i0], h_depth[pick + m, i1]], flat[pick, best],
+                (h_depth, h_bound, flat))
+
+    def _neighbour_pass(self, fused: np.ndarray, observed: np.ndarray, spokes: np.ndarray,
+                        candidates: Tuple[np.ndarray, ...], depth: np.ndarray) -> bool:
+        """Re-decide the near-tied spokes given their neighbours (evidence across spokes).
+
+        The skin is one continuous body (Sec. II-B: a finite element mesh whose nodes'
+        displacements, Eq. 1, make up one global deformation; in the sim a membrane couples
+        each node to its neighbours), so the depths along a spoke are alike those along the
+        next spoke on at least one side (the other may lie across the edge of the contact).
+        On each spoke whose joint costs leave several readings within ``neighbour_margin`` of
+        the best, each of those readings pays ``neighbour_per_mm`` per mm of its difference
+        from the closer neighbour's observed depths (``fused`` and ``observed``, the first
+        pass, ring-major; nodes filled from their neighbours are no evidence): summed over
+        the rings it reads, and for the rings it hides, the depth by which the neighbour
+        exceeds what can stay hidden behind the crest. Writes the new choice into ``depth``
+        (2K, n); True if any spoke's depths changed.
+        """
+        c = self.config
+        h_depth, h_bound, flat = candidates
+        m = spokes.size
+        h = h_depth.shape[1]
+        near = flat <= flat.min(axis=1, keepdims=True) + c.neighbour_margin
+        ambiguous = np.flatnonzero(near.sum(axis=1) > 1)
+        if not ambiguous.size:
+            return False
+        n_rings, n_spokes = self.geometry.n_rings, self.n_spokes
+        # Only what a camera saw is evidence: a filled node is a guess from its neighbours.
+        seen_ref = observed.reshape(n_rings, n_spokes).T                     # (K, rings)
+        ref_all = np.where(seen_ref, fused.reshape(n_rings, n_spokes).T, 0.0)
+        # The near-tied pairs (i0, i1) of each ambiguous spoke, padded with its best pair.
+        near = near[ambiguous]
+        p = int(near.sum(axis=1).max())
+        pairs = np.argsort(~near, axis=1, kind='stable')[:, :p]              # (A, P)
+        a = ambiguous[:, None]
+        pad = ~near[np.arange(ambiguous.size)[:, None], pairs]
+        i0, i1 = np.divmod(pairs, h)
+        # Both cameras' candidates on the spoke's rings: (A, P, 2 rings), camera-major.
+        shape = (ambiguous.size, p, 2 * n_rings)
+        z = np.full(shape, np.nan)
+        z[:, :, self._ring_cols] = np.concatenate([h_depth[a, i0], h_depth[a + m, i1]], axis=2)
+        bound = np.full(shape, np.inf)
+        bound[:, :, self._ring_cols] = np.concatenate([h_bound[a, i0], h_bound[a + m, i1]],
+                                                      axis=2)
+        z0, z1 = z[:, :, :n_rings], z[:, :, n_rings:]
+        ceiling = np.fmin(bound[:, :, :n_rings], bound[:, :, n_rings:])
+        # The reading as ``_fuse`` would make it of the two cameras' depths.
+        k = spokes[ambiguous]
+        found = z == z                                                      # not NaN
+        z[~found] = 0.0
+        f0, f1 = found[:, :, :n_rings], found[:, :, n_rings:]
+        w0, w1 = self._spoke_weights[:, k, None, :]                         # (A, 1, rings)
+        w0 = w0 * f0
+        w1 = w1 * f1
+        total_w = w0 + w1
+        total_w[total_w == 0.0] = 1.0
+        reading = (w0 * z0 + w1 * z1) / total_w
+        split = f0 & f1 & (np.abs(z0 - z1) > c.agree_tolerance)
+        reading[split] = np.minimum(z0, z1)[split]
+        seen = f0 | f1
+        cost = []
+        for side in ((k - 1) % n_spokes, (k + 1) % n_spokes):
+            ref = ref_all[side][:, None, :]                                  # (A, 1, rings)
+            diff = np.where(seen, np.abs(reading - ref), np.maximum(ref - ceiling, 0.0))
+            cost.append((diff * seen_ref[side][:, None, :]).sum(axis=2))
+        score = flat[a, pairs] + c.neighbour_per_mm * 1e3 * np.minimum(cost[0], cost[1])
+        score[pad] = np.inf
+        choice = score.argmin(axis=1)
+        row = np.arange(ambiguous.size)
+        moved = np.flatnonzero(pairs[row, choice] != flat[ambiguous].argmin(axis=1))
+        if not moved.size:
+            return False
+        rows = ambiguous[moved]
+        pick = choice[moved]
+        new = np.concatenate([h_depth[rows, i0[moved, pick]],
+                              h_depth[rows + m, i1[moved, pick]]])
+        at = np.concatenate([spokes[rows], spokes[rows] + n_spokes])
+        if np.array_equal(new, depth[at], equal_nan=True):
+            return False                    # another hypothesis of the same depths
+        depth[at] = new
+        return True
 
     def _score(self, ext: np.ndarray, counts: np.ndarray, consts: np.ndarray,
                hidden_count: np.ndarray, tables: Tuple[np.ndarray, ...]
@@ -453,7 +547,6 @@ class GeometricInverse:
 
     def nodal_depths(self, blobs: Sequence[Blobs]) -> Tuple[np.ndarray, np.ndarray]:
         """Inward depth of every node (N,) and whether a camera observed it (N,)."""
-        g = self.geometry
         n_spokes, n = self.n_spokes, self.n
         table, counts = self.spoke_table(blobs)
         # Fast path: a spoke whose n blobs each lie on their own ring's segment, in order.
@@ -466,18 +559,38 @@ class GeometricInverse:
             ext = _crest_table(table)
             # One hidden block per spoke first; spokes that stay expensive (two indentations
             # on one azimuth, say) try two blocks as well.
-            picked, total = self._associate(ext, counts, hard, two_blocks=False)
+            picked, total, candidates = self._associate(ext, counts, hard, two_blocks=False)
             retry = total > self.config.retry_cost
+            passes = [(hard, candidates)]
             if retry.any():
-                picked_2, _ = self._associate(ext, counts, hard[retry], two_blocks=True)
+                keep = ~retry
+                h_depth, h_bound, flat = candidates
+                passes = [(hard[keep], (h_depth[np.tile(keep, 2)], h_bound[np.tile(keep, 2)],
+                                        flat[keep]))]
+                picked_2, _, candidates_2 = self._associate(ext, counts, hard[retry],
+                                                            two_blocks=True)
                 for cam in (0, 1):
                     picked[cam][retry] = picked_2[cam]
+                passes.append((hard[retry], candidates_2))
             depth[hard] = picked[0]
             depth[hard + n_spokes] = picked[1]
-        # Both cameras' depths on the node grid (ring-major), NaN where a camera has none.
-        grids = np.full(2 * g.n_nodes, np.nan)
+        fused, observed = self._fuse_depths(depth)
+        # Second pass: near-tied spokes decided by their neighbours' depths.
+        if hard.size and self.config.neighbour_per_mm > 0.0:
+            changed = False
+            for spokes, cands in passes:
+                if spokes.size:
+                    changed |= self._neighbour_pass(fused, observed, spokes, cands, depth)
+            if changed:
+                fused, observed = self._fuse_depths(depth)
+        return fused, observed
+
+    def _fuse_depths(self, depth: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """Both cameras' depths (2K, n) on the node grid (ring-major, NaN where a camera
+        has none), fused."""
+        grids = np.full(2 * self.geometry.n_nodes, np.nan)
         grids[self._node_of] = depth.ravel()
-        return self._fuse(grids.reshape(2, g.n_nodes))
+        return self._fuse(grids.reshape(2, self.geometry.n_nodes))
 
     def _fuse(self, grids: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """Fuse both cameras' node depths (2, N): by precision where they agree, the smaller

@@ -1,7 +1,9 @@
 """TacLink pieces around the algorithms: camera node config and input check, renderer reuse,
-the geometric inverse on a flat-pad plateau, hysteresis, the estimator settings file and the
-estimator-side glue (image decoding, frame pairing, world frame)."""
+the geometric inverse on a flat-pad plateau and on a spoke its neighbours decide, hysteresis,
+the estimator settings file and the estimator-side glue (image decoding, frame pairing, world
+frame)."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -10,11 +12,12 @@ import pytest
 from tactile_arm.params import validate
 from tactile_arm.taclink.camera import CameraIntrinsics
 from tactile_arm.taclink.deformation import single_indentation_depths
-from tactile_arm.taclink.estimator import Fault, Status, TacLinkEstimator
+from tactile_arm.taclink.estimator import EstimatorConfig, Fault, Status, TacLinkEstimator
 from tactile_arm.taclink.estimator_config import (
     build_estimator, contact_in_world, FramePairer, image_from_fields, load_settings,
     save_settings, TacLinkSettings)
 from tactile_arm.taclink.geometry import BarrelGeometry
+from tactile_arm.taclink.inverse import InverseConfig
 from tactile_arm.taclink.node_config import (
     camera_intrinsics, check_node_cloud, render_config, TACLINK_CAMERA_PARAMS)
 from tactile_arm.taclink.renderer import RenderConfig, TacLinkRenderer
@@ -99,6 +102,42 @@ def test_inverse_keeps_a_two_ring_plateau_deep():
             out = estimator.estimate(renderer.render_depths(truth), check_frozen=False)
             errors.append(out.contact_depth - truth.max())
     assert np.max(np.abs(errors)) < 1e-3
+
+
+# The gauge pad's imprint at the calibration's toward_cam1 region, 23 mm (the sim's nodal
+# depths, 0.1 mm; spokes 6-15, rings 0-15; every other spoke at rest).
+_PAD_AT_TOWARD_CAM1 = [
+    [0, 0, 0, 0, 1, 2, 3, 4, 6, 9, 10, 10, 9, 7, 5, 4],
+    [0, 0, 0, 1, 1, 2, 4, 7, 12, 17, 21, 21, 17, 12, 8, 7],
+    [0, 0, 0, 1, 2, 3, 7, 12, 20, 32, 44, 44, 32, 21, 13, 10],
+    [0, 0, 0, 1, 2, 5, 9, 18, 33, 60, 96, 94, 58, 33, 19, 13],
+    [0, 0, 0, 1, 3, 6, 11, 23, 48, 101, 223, 212, 97, 47, 25, 17],
+    [0, 0, 0, 1, 3, 6, 12, 25, 52, 109, 228, 217, 104, 51, 27, 17],
+    [0, 0, 0, 1, 2, 5, 11, 22, 46, 96, 215, 204, 92, 45, 24, 16],
+    [0, 0, 0, 1, 2, 4, 8, 16, 30, 51, 73, 63, 48, 29, 17, 12],
+    [0, 0, 0, 1, 2, 3, 6, 10, 17, 26, 33, 31, 25, 17, 11, 9],
+    [0, 0, 0, 0, 1, 2, 4, 6, 10, 13, 16, 16, 13, 10, 7, 6]]
+
+
+def test_inverse_decides_a_near_tied_spoke_by_its_neighbours():
+    # On spoke 12, cam0's ring-9 marker is rendered too faint to be found; cam1's last blob
+    # is ring 10 at 21.4 mm or ring 6 at rest, near-tied on the spoke's own evidence. Alone,
+    # the shallow reading wins (ring 9 at 0 mm for 9.6 mm, ring 10 filled at 12 mm for
+    # 21.5 mm); spoke 11 reads ring 10 at 22.8 mm, and with it the deep reading does.
+    truth = np.zeros((G.n_rings, G.n_per_ring))
+    truth[:, 6:16] = 1e-4 * np.array(_PAD_AT_TOWARD_CAM1).T
+    images = TacLinkRenderer(G, config=RenderConfig(seed=0)).render_depths(truth.ravel())
+
+    def spoke_errors(neighbour_per_mm):
+        config = dataclasses.replace(EstimatorConfig(),
+                                     inverse=InverseConfig(neighbour_per_mm=neighbour_per_mm))
+        out = TacLinkEstimator(G, config=config).estimate(images, check_frozen=False)
+        return np.abs(out.nodal_depths.reshape(truth.shape) - truth).max(axis=0)
+
+    alone = spoke_errors(0.0)
+    assert alone.argmax() == 12 and alone[12] > 5e-3
+    decided = spoke_errors(InverseConfig().neighbour_per_mm)
+    assert decided[12] < 1e-3 and decided.max() < 1.5e-3
 
 
 # --- hysteresis ---------------------------------------------------------------------------
