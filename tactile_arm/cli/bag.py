@@ -21,6 +21,8 @@ import threading
 import time
 from typing import Dict, List
 
+from tactile_arm.cli.env import stop_process_group
+
 COMMAND = 'bag'
 SUBSCRIPTION_DEPTH = 10000        # as tactile_arm.ros.bag_recorder (not imported: it needs rclpy)
 BENCH_TOPICS = ('/joint_states', '/joint_torques', '/taclink/cam0/image_raw',
@@ -373,19 +375,6 @@ def _busy_cpu_s() -> float:
     return (sum(fields[:8]) - idle) / os.sysconf('SC_CLK_TCK')
 
 
-def _stop(proc: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 30.0) -> int:
-    if proc.poll() is None:
-        try:
-            os.killpg(proc.pid, sig)
-            proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(5)
-        except ProcessLookupError:
-            pass
-    return proc.returncode
-
-
 def _recorder_backlog(log: Path) -> int:
     """From the recorder's summary: the most messages that waited for its writer thread."""
     for line in log.read_text(errors='replace').splitlines():
@@ -448,8 +437,8 @@ def _bench_run(compression: str, duration: float, work: Path, env: Dict[str, str
         watcher.join(5)
         time.sleep(1.0)   # the last messages reach the recorder
     finally:
-        _stop(publisher, signal.SIGKILL, 5)
-        code = _stop(recorder)
+        stop_process_group(publisher, signal.SIGKILL, 5)
+        code = stop_process_group(recorder)
         recorder_log.close()
     if publisher.returncode != 0 or 'START' not in marks or 'END' not in marks:
         raise RuntimeError(f'the publisher failed ({publisher.returncode}): '

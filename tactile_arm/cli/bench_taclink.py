@@ -117,6 +117,7 @@ def camera_node_figures(rate: float, duration: float) -> Dict[str, Any]:
     from rclpy.experimental import EventsExecutor
     from sensor_msgs.msg import Image, PointCloud2
     from tactile_arm.cli.run import executable_path
+    from tactile_arm.ros import raw_inputs
     from tactile_arm.ros.conversions import to_time
     from tactile_arm.ros.qos import STREAM
 
@@ -135,10 +136,8 @@ def camera_node_figures(rate: float, duration: float) -> Dict[str, Any]:
         def callback(raw: bytes) -> None:
             now = time.time()
             arrivals[camera].append(time.monotonic())
-            sec = int.from_bytes(raw[4:8], 'little', signed=True)
-            nanosec = int.from_bytes(raw[8:12], 'little')
             if camera == 1:
-                latency.append(now - (sec + 1e-9 * nanosec))
+                latency.append(now - raw_inputs.seconds(*raw_inputs.stamp(raw)))
         return callback
 
     for camera in (0, 1):
@@ -230,6 +229,7 @@ def graph_latency_figures(duration: float, rtf: float = 0.5) -> Dict[str, Any]:
     from std_msgs.msg import Float64MultiArray
     from tactile_arm.cli.run import executable_path
     from tactile_arm.resources import share_dir
+    from tactile_arm.ros import raw_inputs
     from tactile_arm.ros.qos import COMMAND, STREAM
 
     config = share_dir() / 'config'
@@ -250,9 +250,9 @@ def graph_latency_figures(duration: float, rtf: float = 0.5) -> Dict[str, Any]:
     executor.add_node(node)
     arrivals: List[Dict[int, float]] = [{}, {}]          # cam1, wrench: stamp -> t
 
-    def stamp_ns(raw: bytes) -> int:                    # std_msgs/Header first, after CDR's
-        return int.from_bytes(raw[4:8], 'little', signed=True) * 1_000_000_000 \
-            + int.from_bytes(raw[8:12], 'little')       # 4-byte encapsulation header
+    def stamp_ns(raw: bytes) -> int:                    # std_msgs/Header first
+        sec, nanosec = raw_inputs.stamp(raw)
+        return sec * 1_000_000_000 + nanosec
 
     def on(index: int):
         def callback(raw: bytes) -> None:

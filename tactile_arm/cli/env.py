@@ -1,8 +1,11 @@
 """Process environment for the CLI and the processes it starts."""
 
 import os
+import signal
+import subprocess
 import sys
 from pathlib import Path
+from typing import Optional
 
 
 def ensure_ament_prefix() -> None:
@@ -19,3 +22,22 @@ def child_env() -> dict:
     env = dict(os.environ)
     env.setdefault('PYTHONUNBUFFERED', '1')
     return env
+
+
+def stop_process_group(proc: subprocess.Popen, sig: int = signal.SIGINT,
+                       timeout: float = 30.0) -> Optional[int]:
+    """Send ``sig`` to the process group of ``proc`` (started with ``start_new_session``),
+    SIGKILL it after ``timeout`` s; its exit code (None if it outlived even that)."""
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, sig)
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            try:
+                proc.wait(5)
+            except subprocess.TimeoutExpired:
+                pass
+        except ProcessLookupError:
+            pass
+    return proc.returncode

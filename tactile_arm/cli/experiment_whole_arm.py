@@ -5,7 +5,6 @@ import json
 import math
 from pathlib import Path
 import sys
-import time
 
 NAME = 'whole-arm-collision'
 
@@ -48,18 +47,6 @@ def add_to(experiment_subparsers) -> None:
     p.set_defaults(experiment_main=whole_arm_collision_main)
 
 
-def _progress(done: int, total: int, start: float) -> None:
-    width = 30
-    filled = int(width * done / total)
-    elapsed = time.perf_counter() - start
-    eta = elapsed / done * (total - done)
-    sys.stderr.write(f'\r[{"#" * filled}{"." * (width - filled)}] {done}/{total} trials, '
-                     f'{elapsed:5.1f} s, eta {eta:5.1f} s')
-    if done == total:
-        sys.stderr.write('\n')
-    sys.stderr.flush()
-
-
 def _json_default(obj):
     import numpy as np
     if isinstance(obj, (np.floating, np.integer, np.bool_)):
@@ -72,6 +59,7 @@ def _json_default(obj):
 def whole_arm_collision_main(args) -> int:
     from dataclasses import asdict
     from tactile_arm.experiments import whole_arm_collision as wac
+    from tactile_arm.experiments.sweeps import print_progress
 
     def fail(reason: str) -> int:
         print(f'tactile-arm experiment {NAME}: {reason}', file=sys.stderr)
@@ -91,7 +79,7 @@ def whole_arm_collision_main(args) -> int:
     except (ValueError, FileNotFoundError) as exc:
         return fail(str(exc))
     sweep = wac.run_whole_arm_sweep(conds, args.trials, base, workers=args.workers,
-                                    progress=None if args.no_progress else _progress)
+                                    progress=None if args.no_progress else print_progress)
     command = 'tactile-arm experiment ' + ' '.join(sys.argv[2:]) if len(sys.argv) > 2 else ''
     report = wac.report_markdown(sweep, base, command)
     print(report)

@@ -128,13 +128,13 @@ def run_sweep(conditions: Sequence[Condition], trials: int, base: TrialConfig,
                 results[ci].append(fut.result())
                 done += 1
                 if progress:
-                    _progress(done, len(jobs), start)
+                    print_progress(done, len(jobs), start)
     else:
         for ci, _, cfg in jobs:
             results[ci].append(_run(cfg))
             done += 1
             if progress:
-                _progress(done, len(jobs), start)
+                print_progress(done, len(jobs), start)
     wall = time.perf_counter() - start
     every = [r for rs in results.values() for r in rs]
     nominal = sum(r.config.duration for r in every)
@@ -163,7 +163,8 @@ def calibrate_stiff_observer(base: TrialConfig, trials: int = 3,
             'stiff_reactive_time_ms': got, 'speed_rad_s': speed}
 
 
-def _progress(done: int, total: int, start: float) -> None:
+def print_progress(done: int, total: int, start: float) -> None:
+    """The progress bar of a batch of trials on stderr (``start``: perf_counter)."""
     width = 30
     filled = int(width * done / total)
     elapsed = time.perf_counter() - start

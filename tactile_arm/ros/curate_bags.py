@@ -20,16 +20,13 @@ The bags hold the graph's outputs beside its inputs, so the replay tests
 
 import argparse
 import json
-import math
-import os
 from pathlib import Path
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
 import time
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional
 
 LEFT_OUT = r'^/(rosout|parameter_events)$|^/sim/'
 BEFORE_ONSET_S = 0.2
@@ -43,11 +40,9 @@ PROBE_SCHEDULE = ((0.0, (0.15, 0.0, 1.15)), (0.3, (0.15, 0.0, 1.055)),
 def log_time_of_stamp(bag: Path, topic: str, stamp_s: float) -> int:
     """The log time (ns) of the first message on ``topic`` stamped at or after ``stamp_s``."""
     from tactile_arm.bag import BagReader
+    from tactile_arm.ros import raw_inputs
     for message in BagReader(bag).messages([topic]):
-        data = message.data
-        t = int.from_bytes(data[4:8], 'little', signed=True) \
-            + 1e-9 * int.from_bytes(data[8:12], 'little')
-        if t >= stamp_s:
+        if raw_inputs.seconds(*raw_inputs.stamp(message.data)) >= stamp_s:
             return message.log_time_ns
     raise RuntimeError(f'{bag}: no {topic} message at or after t = {stamp_s:.3f} s')
 
@@ -83,7 +78,7 @@ def curate_probe_trace(out: Path, work: Path, rtf: float = 0.5) -> Dict[str, obj
     from rclpy.executors import SingleThreadedExecutor
     from rosgraph_msgs.msg import Clock
     from tactile_arm.bag import convert
-    from tactile_arm.cli.env import child_env, ensure_ament_prefix
+    from tactile_arm.cli.env import child_env, ensure_ament_prefix, stop_process_group
     from tactile_arm.ros.qos import COMMAND
     ensure_ament_prefix()
     raw = work / 'probe_raw'
@@ -132,9 +127,7 @@ def curate_probe_trace(out: Path, work: Path, rtf: float = 0.5) -> Dict[str, obj
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
-            proc.wait(60)
+        stop_process_group(proc, timeout=60.0)
         log.close()
     lo = log_time_of_stamp(raw, '/joint_states', t_start)
     target = out / 'probe_trace'

@@ -29,7 +29,6 @@ from dataclasses import dataclass, field
 import math
 import os
 from pathlib import Path
-import signal
 import subprocess
 import sys
 import time
@@ -37,8 +36,10 @@ from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
+from tactile_arm.cli.env import stop_process_group
 from tactile_arm.control.common import ENGAGED_MODES
 from tactile_arm.metrics.collision import collision_metrics, CollisionMetrics
+from tactile_arm.ros import raw_inputs
 
 HOLD_PROFILE = 'hold_still.yaml'     # until the observer sees the whole graph
 PROFILES = {0.1: 'toward_fixture_0p1.yaml', 0.2: 'toward_fixture_0p2.yaml',
@@ -90,9 +91,8 @@ class GraphTrial:
 
 
 def _stamp_s(raw: bytes) -> float:
-    """The std_msgs/Header stamp of a CDR message whose first field is a header."""
-    return int.from_bytes(raw[4:8], 'little', signed=True) \
-        + 1e-9 * int.from_bytes(raw[8:12], 'little')
+    """The std_msgs/Header stamp (s) of a serialized message whose first field is a header."""
+    return raw_inputs.seconds(*raw_inputs.stamp(raw))
 
 
 def _held(t_samples: np.ndarray, t_values: np.ndarray, values: np.ndarray,
@@ -118,35 +118,6 @@ def launch_command(cfg: GraphTrialConfig) -> List[str]:
     if cfg.record:
         cmd += ['--record', cfg.record, '--record-compression', cfg.record_compression]
     return cmd
-
-
-def _stop(proc: subprocess.Popen, timeout: float = 30.0) -> None:
-    for sig, grace in ((signal.SIGINT, timeout), (signal.SIGKILL, 5.0)):
-        if proc.poll() is not None:
-            return
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            return
-        try:
-            proc.wait(grace)
-        except subprocess.TimeoutExpired:
-            continue
-
-
-def _first_double(raw: bytes) -> float:
-    """data[0] of a CDR std_msgs/Float64MultiArray without dims (NaN if it has none)."""
-    import struct
-    # encapsulation (4) | layout.dim: uint32 count (0) | data_offset uint32 | data: uint32 n,
-    # then 8-aligned float64s (alignment counted from the end of the encapsulation header)
-    dims = int.from_bytes(raw[4:8], 'little')
-    if dims != 0 or len(raw) < 24:
-        from rclpy.serialization import deserialize_message
-        from std_msgs.msg import Float64MultiArray
-        msg = deserialize_message(raw, Float64MultiArray)
-        return float(msg.data[0]) if len(msg.data) else math.nan
-    n = int.from_bytes(raw[12:16], 'little')
-    return struct.unpack_from('<d', raw, 20)[0] if n else math.nan
 
 
 READY_MESSAGES = {'gauge': 50, 'command': 50, 'joints': 100, 'teleop': 50}
@@ -270,7 +241,7 @@ def watch_graph(command: List[str], profile: str, need: Dict[str, int], sim_dura
                 raise RuntimeError(f'the graph exited ({proc.returncode}) during the trial:\n'
                                    + log_path.read_text(errors='replace')[-3000:])
             if t_first is None:
-                moving = [r for r in raw['teleop'][seen_teleop:] if _first_nonzero(r)]
+                moving = [r for r in raw['teleop'][seen_teleop:] if _moves(r)]
                 seen_teleop = len(raw['teleop'])
                 if moving:
                     t_first = _stamp_s(raw['joints'][-1])
@@ -287,21 +258,22 @@ def watch_graph(command: List[str], profile: str, need: Dict[str, int], sim_dura
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
-        _stop(proc)
+        stop_process_group(proc)
         log.close()
     launch_log = log_path.read_text(errors='replace')
     log_path.unlink(missing_ok=True)
     return _Watched(raw, modes, stops, t_first, launch_log)
 
 
-def _first_nonzero(raw: bytes) -> bool:
-    """Whether a Float64MultiArray command moves any joint."""
-    first = _first_double(raw)
-    if first != 0.0 and not math.isnan(first):
-        return True
-    from rclpy.serialization import deserialize_message
-    from std_msgs.msg import Float64MultiArray
-    return any(v != 0.0 for v in deserialize_message(raw, Float64MultiArray).data)
+def _moves(raw: bytes) -> bool:
+    """Whether a serialized std_msgs/Float64MultiArray command moves any joint."""
+    reader = raw_inputs.CdrReader(raw)
+    if reader.uint32():                 # layout.dim: the operator's commands have none
+        from rclpy.serialization import deserialize_message
+        from std_msgs.msg import Float64MultiArray
+        return any(v != 0.0 for v in deserialize_message(raw, Float64MultiArray).data)
+    reader.uint32()                     # layout.data_offset
+    return bool(np.any(reader.float64s() != 0.0))
 
 
 def _wrench_series(raws: List[bytes]) -> Tuple[np.ndarray, np.ndarray]:
