@@ -11,7 +11,8 @@ YAML, two forms (unknown keys, wrong lengths, non-numbers, NaN are refused with 
     name: approach_and_back     # optional
     n_joints: 6                 # optional, else from the first velocity
     start_velocity: [0, 0, 0, 0, 0, 0]   # before t = 0 and the ramp origin of segment 1
-    after: zero                 # after the last segment: 'zero' (default) or 'hold'
+    after: zero                 # after the last segment: 'zero' (default), 'hold', or
+                                # 'repeat' (the segments again, from the first; a cycle)
     segments:
       - {duration: 2.0, velocity: [0.2, 0, 0, 0, 0, 0], ramp: 0.1}
       - {duration: .inf, velocity: [0, 0, 0, 0, 0, 0]}
@@ -33,7 +34,7 @@ from typing import Any, Mapping, Sequence, Tuple, Union
 import numpy as np
 import yaml
 
-AFTER_POLICIES = ('zero', 'hold')
+AFTER_POLICIES = ('zero', 'hold', 'repeat')
 _SEGMENTS_KEYS = {'type', 'name', 'n_joints', 'start_velocity', 'after', 'segments'}
 _SEGMENT_KEYS = {'duration', 'velocity', 'ramp'}
 _CONSTANT_KEYS = {'type', 'name', 'n_joints', 'joint', 'speed', 'start_time', 'ramp', 'duration',
@@ -85,7 +86,8 @@ class Segment:
 
 @dataclass(frozen=True)
 class VelocityProfile:
-    """A scripted qd_c(t): segments after ``start_velocity``, then ``after`` ('zero'/'hold')."""
+    """A scripted qd_c(t): segments after ``start_velocity``, then ``after`` ('zero', 'hold'
+    or 'repeat': the segments again from the first, for ever)."""
 
     segments: Tuple[Segment, ...]
     start_velocity: Tuple[float, ...]
@@ -108,6 +110,8 @@ class VelocityProfile:
             raise ValueError('start_velocity must be finite')
         if self.after not in AFTER_POLICIES:
             raise ValueError(f'after must be one of {AFTER_POLICIES}, got {self.after!r}')
+        if self.after == 'repeat' and math.isinf(self.segments[-1].duration):
+            raise ValueError("after 'repeat' needs segments of finite duration")
         starts = np.concatenate([[0.0], np.cumsum([s.duration for s in self.segments])])
         object.__setattr__(self, '_starts', starts)
 
@@ -128,6 +132,8 @@ class VelocityProfile:
         if t < 0.0:
             return np.asarray(self.start_velocity, dtype=float)
         if t >= self.duration:
+            if self.after == 'repeat':
+                return self.velocity(math.fmod(t, self.duration))
             if self.after == 'hold':
                 return np.asarray(self.segments[-1].velocity, dtype=float)
             return np.zeros(self.n_joints)

@@ -33,6 +33,17 @@ def test_segments_with_ramps_and_hold_after():
     np.testing.assert_allclose(samples[1], [0.1, 0.0])
 
 
+def test_repeat_after_plays_the_segments_again():
+    p = profile_from_yaml('after: repeat\nsegments:\n'
+                          '  - {duration: 1.0, velocity: [0.2]}\n'
+                          '  - {duration: 0.5, velocity: [-0.2]}\n')
+    assert p.duration == 1.5
+    for t, v in ((0.5, 0.2), (1.2, -0.2), (1.6, 0.2), (2.9, -0.2), (1500.4, 0.2)):
+        np.testing.assert_allclose(p.velocity(t), [v], err_msg=f't={t}')
+    with pytest.raises(ValueError, match='finite duration'):
+        profile_from_yaml('after: repeat\nsegments: [{duration: .inf, velocity: [0.1]}]')
+
+
 def test_constant_speed_toward_the_fixture():
     p = constant_speed(0.2, n_joints=6, joint=0, start_time=0.5, ramp=0.1, duration=2.0)
     np.testing.assert_allclose(p.velocity(0.4), np.zeros(6))

@@ -1,0 +1,543 @@
+"""tactile-arm bench graph: the whole launched graph at real time, with the operator in the loop.
+
+Launches a scenario's graph as a user does (``tactile-arm launch <scenario>``, the operator
+scripted), lets it run, and measures from outside, over a window of ``--duration`` wall s:
+
+- CPU of every node process (and of the recorder with ``--record``), from ``/proc``: over the
+  window, and over the 0.5 s slices with a contact (gauge force above 0.05 N): "while
+  pressing";
+- the driver: real-time factor (``/joint_states`` stamps against this process's clock), and its
+  own counts on ``/diagnostics`` over the window: steps, late steps (a control period late, when
+  the driver reports them), overruns and steps dropped;
+- the rate of every topic (this process subscribes to all of them, serialized);
+- sensing-to-command latency: from a camera frame's (or taxel frame's) stamp to the velocity
+  command computed from it, as the controller reports it on ``/diagnostics`` (its clock minus
+  the estimate's stamp, at the first command after the estimate), p50 / p99 / max; and as this
+  process sees it (the command's arrival after the estimate's, minus the arrival of the joint
+  state with the frame's stamp), for any controller;
+- fail-safe trips of the controller over the window.
+
+Workloads: ``ur5e_taclink`` (paper 001: the operator drives joint 1 into the gauge every 1.8 s,
+``press_cycle.yaml``; the reactive controller with ``release: command`` lets them go back),
+``whole_arm_collision`` (the same on the 4-DOF arm's upper arm and the padded post), and
+``whole_arm_4dof`` (paper 000: no controller; this process moves the probe over the upper arm
+and the forearm along the Fig. 4 plan; latency is taxel frame -> ``/contact/wrench``).
+
+``--record`` runs the same workload a second time with ``launch --record`` (``bag record -a``
+beside the graph) and prints both runs side by side.
+"""
+
+from collections import defaultdict
+from dataclasses import dataclass, field
+import json
+import math
+import os
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+CONTACT_FORCE_N = 0.05        # a gauge force above this: the link touches (the metrics' onset)
+CPU_SLICE_S = 0.5
+WARM_UP_S = 3.0               # after every stream flows, before the window opens
+STARTUP_TIMEOUT_S = 120.0
+
+
+@dataclass(frozen=True)
+class Workload:
+    launch: str
+    launch_args: Tuple[str, ...] = ()
+    sets: Tuple[str, ...] = ()
+    controller: bool = True
+    probe: bool = False
+    ready: Tuple[str, ...] = ('/joint_states', '/contact/wrench')
+
+
+WORKLOADS = {
+    'ur5e_taclink': Workload(
+        'ur5e_taclink', ('teleop:=true', 'profile:=press_cycle.yaml'),
+        ('admittance_controller.release=command',),
+        ready=('/joint_states', '/contact/wrench', '/joint_velocity_controller/commands',
+               '/teleop/joint_velocity')),
+    'whole_arm_collision': Workload(
+        'whole_arm_collision', ('teleop:=true', 'profile:=whole_arm_press_cycle.yaml',
+                                'start_positions:=1.5508,0,0,0'),
+        ('admittance_controller.release=command',),
+        ready=('/joint_states', '/contact/wrench', '/joint_velocity_controller/commands',
+               '/teleop/joint_velocity')),
+    'whole_arm_4dof': Workload('whole_arm_4dof', controller=False, probe=True),
+}
+
+
+def register_bench(bsub) -> None:
+    g = bsub.add_parser('graph', help='the launched graph at real time: CPU per node, RTF, '
+                        'topic rates, sensing-to-command latency, fail-safe trips',
+                        description=__doc__.split('\n\n')[1])
+    g.add_argument('--scenario', choices=sorted(WORKLOADS), default='ur5e_taclink')
+    g.add_argument('--duration', type=float, default=30.0, help='wall s of the measured window')
+    g.add_argument('--record', action='store_true',
+                   help='also run with a recorder (launch --record) and compare')
+    g.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
+                   help='more parameter overrides for the launch (repeatable)')
+    g.add_argument('--arg', action='append', default=[], metavar='NAME:=VALUE',
+                   help='more launch arguments (repeatable)')
+    g.add_argument('--json', default='', help='write the figures to FILE')
+    g.set_defaults(bench_main=bench_graph)
+
+
+# --- processes ---------------------------------------------------------------------------------
+
+def _proc_stat(pid: int) -> Optional[Tuple[int, float]]:
+    """(ppid, CPU s of the process itself) from /proc, or None if it is gone."""
+    try:
+        with open(f'/proc/{pid}/stat') as fh:
+            fields = fh.read().rsplit(')', 1)[1].split()
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+    ticks = os.sysconf('SC_CLK_TCK')
+    return int(fields[1]), (int(fields[11]) + int(fields[12])) / ticks
+
+
+def _proc_name(pid: int) -> str:
+    try:
+        argv = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
+    except (FileNotFoundError, ProcessLookupError):
+        return '?'
+    args = [a.decode(errors='replace') for a in argv if a]
+    if 'record' in args and 'bag' in args:
+        return 'recorder'
+    for a in args:
+        if '/lib/tactile_arm/' in a:
+            return a.rsplit('/', 1)[1]
+    return Path(args[0]).name if args else '?'
+
+
+class ProcessTree:
+    """The launch process's children (one per node, and the recorder) with their descendants,
+    CPU seconds by child name."""
+
+    def __init__(self, root: int) -> None:
+        self.root = root
+        self.names: Dict[int, str] = {}
+
+    def _children(self) -> Dict[int, List[int]]:
+        children: Dict[int, List[int]] = defaultdict(list)
+        for entry in os.listdir('/proc'):
+            if entry.isdigit():
+                st = _proc_stat(int(entry))
+                if st is not None:
+                    children[st[0]].append(int(entry))
+        return children
+
+    def cpu(self) -> Dict[str, float]:
+        children = self._children()
+        out: Dict[str, float] = defaultdict(float)
+        for top in children.get(self.root, []):
+            if top not in self.names:
+                self.names[top] = _proc_name(top)
+            stack = [top]
+            while stack:
+                pid = stack.pop()
+                st = _proc_stat(pid)
+                if st is not None:
+                    out[self.names[top]] += st[1]
+                stack.extend(children.get(pid, []))
+        return dict(out)
+
+
+def _self_cpu() -> float:
+    t = os.times()
+    return t.user + t.system
+
+
+# --- the observer ------------------------------------------------------------------------------
+
+@dataclass
+class Observed:
+    """What this process saw during one run."""
+
+    arrivals: Dict[str, List[float]] = field(default_factory=lambda: defaultdict(list))
+    raw: Dict[str, List[Tuple[float, bytes]]] = field(default_factory=lambda: defaultdict(list))
+    diagnostics: List[Tuple[float, Any]] = field(default_factory=list)
+    measuring: bool = False
+
+
+KEEP_RAW = ('/joint_states', '/contact/wrench', '/ground_truth/gauge_wrench',
+            '/joint_velocity_controller/commands')
+SKIP = ('/rosout', '/parameter_events')
+
+
+def _stamp_s(buffer: bytes) -> float:
+    from tactile_arm.ros import raw_inputs
+    return raw_inputs.seconds(*raw_inputs.stamp(buffer))
+
+
+def _norm3(buffer: bytes) -> float:
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.serialization import deserialize_message
+    f = deserialize_message(buffer, WrenchStamped).wrench.force
+    return math.sqrt(f.x * f.x + f.y * f.y + f.z * f.z)
+
+
+class Observer:
+    """A node that subscribes to every topic of the graph (serialized) and keeps arrivals."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('bench_graph_observer', context=self.context)
+        self.executor = EventsExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.seen = Observed()
+        self.subscribed: Dict[str, Any] = {}
+        self.probe_pub = None
+
+    def discover(self) -> None:
+        from tactile_arm.cli.topic import import_type, matching_qos
+        from diagnostic_msgs.msg import DiagnosticArray
+        for topic, types in self.node.get_topic_names_and_types():
+            if topic in self.subscribed or topic in SKIP or not types:
+                continue
+            if not self.node.get_publishers_info_by_topic(topic):
+                continue
+            try:
+                cls = import_type(types[0])
+            except ValueError:
+                continue
+            qos = matching_qos(self.node, topic)
+            if topic == '/diagnostics':
+                cb = self._diagnostics_callback
+                self.subscribed[topic] = self.node.create_subscription(
+                    DiagnosticArray, topic, cb, qos)
+                continue
+            self.subscribed[topic] = self.node.create_subscription(
+                cls, topic, self._callback(topic), qos, raw=True)
+
+    def _callback(self, topic: str):
+        arrivals = self.seen.arrivals[topic]
+        if topic in KEEP_RAW:
+            raw = self.seen.raw[topic]
+
+            def keep(data: bytes) -> None:
+                now = time.monotonic()
+                arrivals.append(now)
+                raw.append((now, data))
+            return keep
+        return lambda _data: arrivals.append(time.monotonic())
+
+    def _diagnostics_callback(self, msg) -> None:
+        now = time.monotonic()
+        self.seen.arrivals['/diagnostics'].append(now)
+        self.seen.diagnostics.append((now, msg))
+
+    def spin(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end and self.context.ok():
+            self.executor.spin_once(timeout_sec=max(0.0, min(0.05, end - time.monotonic())))
+
+    def publish_probe(self, target) -> None:
+        from geometry_msgs.msg import PointStamped
+        from tactile_arm.ros.qos import COMMAND
+        if self.probe_pub is None:
+            self.probe_pub = self.node.create_publisher(PointStamped, '/probe/target', COMMAND)
+        msg = PointStamped()
+        msg.header.frame_id = 'world'
+        msg.point.x, msg.point.y, msg.point.z = (float(v) for v in target)
+        self.probe_pub.publish(msg)
+
+    def close(self) -> None:
+        import rclpy
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def probe_targets(period_s: float = 0.02) -> List[Any]:
+    """The probe's world targets along paper 000's Fig. 4 plan, every ``period_s``."""
+    import numpy as np
+    from tactile_arm.experiments.probe_trace import default_plan, ProbePlanner
+    from tactile_arm.experiments.whole_arm_pipeline import PipelineConfig, WholeArmPipeline
+    planner = ProbePlanner(WholeArmPipeline(PipelineConfig()), default_plan())
+    return [planner.target(t)[0] for t in np.arange(0.0, planner.duration_s, period_s)]
+
+
+# --- one run -----------------------------------------------------------------------------------
+
+def _status_values(msg, name_prefix: str) -> Dict[str, str]:
+    from tactile_arm.ros.diagnostics import as_dict
+    for st in msg.status:
+        if st.name.startswith(name_prefix):
+            return as_dict(st)
+    return {}
+
+
+def _last_values(diagnostics, name: str, before: float) -> Dict[str, str]:
+    """The values of the latest status ``name`` received at or before ``before``."""
+    for t, msg in reversed(diagnostics):
+        if t <= before:
+            values = _status_values(msg, name)
+            if values:
+                return values
+    return {}
+
+
+def _number(values: Dict[str, str], key: str) -> Optional[float]:
+    try:
+        return float(values[key])
+    except (KeyError, ValueError):
+        return None
+
+
+def _delta(a: Dict[str, str], b: Dict[str, str], key: str) -> Optional[float]:
+    x, y = _number(a, key), _number(b, key)
+    return None if x is None or y is None else y - x
+
+
+def _percentiles(values_ms: Sequence[float]) -> Dict[str, Any]:
+    import numpy as np
+    if not len(values_ms):
+        return {'count': 0, 'p50': None, 'p99': None, 'max': None}
+    v = np.asarray(values_ms, dtype=float)
+    return {'count': int(v.size), 'p50': float(np.percentile(v, 50)),
+            'p99': float(np.percentile(v, 99)), 'max': float(v.max())}
+
+
+def observed_latency(seen: Observed, t0: float, t1: float, controller: bool) -> Dict[str, Any]:
+    """Sensing-to-command (or -to-estimate) latency as this process sees it, ms: for each
+    estimate received in [t0, t1], the arrival of the first command after it (the estimate
+    itself without a controller) minus the arrival of the joint state of the estimate's stamp
+    (published with the camera's node cloud or the taxel frame's contacts)."""
+    import bisect
+    js = {}
+    for arrival, data in seen.raw['/joint_states']:
+        js.setdefault(round(_stamp_s(data), 6), arrival)
+    commands = [a for a, _ in seen.raw['/joint_velocity_controller/commands']]
+    out = []
+    for arrival, data in seen.raw['/contact/wrench']:
+        if not t0 <= arrival <= t1:
+            continue
+        sensed = js.get(round(_stamp_s(data), 6))
+        if sensed is None:
+            continue
+        if controller:
+            i = bisect.bisect_right(commands, arrival)
+            if i >= len(commands):
+                continue
+            out.append(1e3 * (commands[i] - sensed))
+        else:
+            out.append(1e3 * (arrival - sensed))
+    return _percentiles(out)
+
+
+def run_once(workload: Workload, duration: float, record: bool, sets: Sequence[str],
+             launch_args: Sequence[str], tmp: Path) -> Dict[str, Any]:
+    """Launch the graph, measure a window of ``duration`` s, stop it; the figures."""
+    from tactile_arm.cli.env import child_env, ensure_ament_prefix, stop_process_group
+    ensure_ament_prefix()
+    cmd = [sys.executable, '-m', 'tactile_arm.cli.main', 'launch', workload.launch,
+           *workload.launch_args, *launch_args, '--color', 'never']
+    for item in (*workload.sets, *sets):
+        cmd += ['--set', item]
+    bag = tmp / 'bag'
+    if record:
+        shutil.rmtree(bag, ignore_errors=True)
+        cmd += ['--record', str(bag)]
+    log_path = tmp / ('launch_record.log' if record else 'launch.log')
+    targets = probe_targets() if workload.probe else []
+    observer = Observer()
+    with open(log_path, 'wb') as log:
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=child_env(),
+                                start_new_session=True, stdin=subprocess.DEVNULL)
+    tree = ProcessTree(proc.pid)
+    seen = observer.seen
+    probe_k = 0
+    next_probe = time.monotonic()
+
+    def step(seconds: float) -> None:
+        nonlocal probe_k, next_probe
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            observer.spin(min(0.02, max(0.0, end - time.monotonic())))
+            if targets and time.monotonic() >= next_probe:
+                observer.publish_probe(targets[probe_k % len(targets)])
+                probe_k += 1
+                next_probe += 0.02
+        if proc.poll() is not None:
+            raise RuntimeError(f'the graph exited ({proc.returncode}):\n'
+                               + log_path.read_text(errors='replace')[-3000:])
+
+    try:
+        deadline = time.monotonic() + STARTUP_TIMEOUT_S
+        last_discovery = 0.0
+        while True:
+            if time.monotonic() - last_discovery > 0.5:
+                observer.discover()
+                last_discovery = time.monotonic()
+            step(0.1)
+            if all(len(seen.arrivals[t]) >= 20 for t in workload.ready):
+                break
+            if time.monotonic() > deadline:
+                counts = {t: len(seen.arrivals[t]) for t in workload.ready}
+                raise RuntimeError(f'the graph did not come up in {STARTUP_TIMEOUT_S:.0f} s '
+                                   f'({counts}):\n'
+                                   + log_path.read_text(errors='replace')[-3000:])
+        warm_end = time.monotonic() + WARM_UP_S
+        while time.monotonic() < warm_end:
+            observer.discover()
+            step(0.5)
+        t0 = time.monotonic()
+        cpu0 = tree.cpu()
+        self0 = _self_cpu()
+        slices = [(t0, cpu0)]
+        while time.monotonic() - t0 < duration:
+            step(CPU_SLICE_S)
+            slices.append((time.monotonic(), tree.cpu()))
+        t1 = time.monotonic()
+        self1 = _self_cpu()
+        step(1.5)                    # the diagnostics of the window's end
+    finally:
+        observer.close()
+        stop_process_group(proc)
+    log_text = log_path.read_text(errors='replace')
+    return summarise(workload, seen, slices, t0, t1, self1 - self0, log_text,
+                     bag if record else None)
+
+
+def summarise(workload: Workload, seen: Observed, slices, t0: float, t1: float,
+              observer_cpu_s: float, log_text: str, bag: Optional[Path]) -> Dict[str, Any]:
+    import numpy as np
+    wall = t1 - t0
+    cpu0, cpu1 = slices[0][1], slices[-1][1]
+    cpu = {name: 100.0 * (cpu1.get(name, 0.0) - cpu0.get(name, 0.0)) / wall
+           for name in sorted(set(cpu1) | set(cpu0))}
+    # the slices with a contact: "while pressing"
+    gauge = [(a, _norm3(d)) for a, d in seen.raw['/ground_truth/gauge_wrench'] if t0 <= a <= t1]
+    g_t = np.array([a for a, _ in gauge])
+    g_f = np.array([f for _, f in gauge])
+    press_wall, press_cpu = 0.0, defaultdict(float)
+    for (ta, ca), (tb, cb) in zip(slices[:-1], slices[1:]):
+        inside = (g_t >= ta) & (g_t < tb)
+        if inside.any() and g_f[inside].max() > CONTACT_FORCE_N:
+            press_wall += tb - ta
+            for name in cb:
+                press_cpu[name] += cb[name] - ca.get(name, 0.0)
+    pressing = ({name: 100.0 * v / press_wall for name, v in sorted(press_cpu.items())}
+                if press_wall > 0 else {})
+    # the driver's real-time factor from the stamps of /joint_states
+    js = [(a, _stamp_s(d)) for a, d in seen.raw['/joint_states'] if t0 <= a <= t1]
+    rtf = ((js[-1][1] - js[0][1]) / (js[-1][0] - js[0][0])) if len(js) > 1 else None
+    d0 = _last_values(seen.diagnostics, 'arm_driver: loop', t0)
+    d1 = _last_values(seen.diagnostics, 'arm_driver: loop', t1 + 1.5)
+    steps = _delta(d0, d1, 'steps')
+    driver = {'real_time_factor': rtf, 'steps': steps,
+              'late_steps': _delta(d0, d1, 'late_steps'),
+              'overruns': _delta(d0, d1, 'overruns'),
+              'steps_dropped': _delta(d0, d1, 'overrun_steps_dropped'),
+              'cpu_percent_reported': _number(d1, 'cpu_percent')}
+    if steps:
+        for key in ('late_steps', 'steps_dropped'):
+            if driver[key] is not None:
+                driver[f'{key}_percent'] = 100.0 * driver[key] / steps
+    rates = {topic: sum(1 for a in arr if t0 <= a <= t1) / wall
+             for topic, arr in sorted(seen.arrivals.items())}
+    figures: Dict[str, Any] = {
+        'scenario': workload.launch, 'record': bag is not None, 'window_s': wall,
+        'cpu_percent': cpu, 'cpu_percent_graph': sum(cpu.values()),
+        'cpu_percent_pressing': pressing,
+        'cpu_percent_graph_pressing': sum(pressing.values()) if pressing else None,
+        'pressing_s': press_wall, 'observer_cpu_percent': 100.0 * observer_cpu_s / wall,
+        'driver': driver, 'topic_rates_hz': rates,
+        'latency_observed_ms': observed_latency(seen, t0, t1, workload.controller),
+    }
+    if workload.controller:
+        c0 = _last_values(seen.diagnostics, 'admittance_controller: contact estimate', t0)
+        c1 = _last_values(seen.diagnostics, 'admittance_controller: contact estimate', t1 + 1.5)
+        figures['fail_safe_trips'] = _delta(c0, c1, 'fail_safe_trips')
+        figures['fail_safe_trips_in_log'] = log_text.count('fail-safe: ')
+        lat = _last_values(seen.diagnostics, 'admittance_controller: latency', t1 + 1.5)
+        figures['latency_controller_ms'] = (
+            {k: _number(lat, f'sensing_to_command_ms_{k}') for k in ('p50', 'p99', 'max')}
+            | {'count': _number(lat, 'sensing_to_command_count')}) if lat else None
+        ctl = _last_values(seen.diagnostics, 'admittance_controller: control', t1 + 1.5)
+        figures['engagements'] = _delta(
+            _last_values(seen.diagnostics, 'admittance_controller: control', t0), ctl,
+            'engagements')
+    if bag is not None and bag.exists():
+        figures['bag_mb'] = sum(p.stat().st_size for p in bag.rglob('*') if p.is_file()) / 1e6
+    return figures
+
+
+# --- printing ----------------------------------------------------------------------------------
+
+def _fmt(value: Any, spec: str = '.1f') -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return 'n/a'
+    return format(value, spec)
+
+
+def print_figures(runs: List[Dict[str, Any]]) -> None:
+    heads = ['without recorder' if not r['record'] else 'with recorder' for r in runs]
+    width = 18
+    print(f'\n{"":34s}' + ''.join(f'{h:>{width}s}' for h in heads))
+
+    def row(label: str, values: List[str]) -> None:
+        print(f'{label:34s}' + ''.join(f'{v:>{width}s}' for v in values))
+
+    names = sorted({n for r in runs for n in r['cpu_percent']})
+    for n in names:
+        row(f'CPU % {n}', [_fmt(r['cpu_percent'].get(n)) for r in runs])
+    row('CPU % graph (of 200)', [_fmt(r['cpu_percent_graph']) for r in runs])
+    row('CPU % graph while pressing', [_fmt(r['cpu_percent_graph_pressing']) for r in runs])
+    row('  (s of the window pressing)', [_fmt(r['pressing_s']) for r in runs])
+    row('CPU % this observer', [_fmt(r['observer_cpu_percent']) for r in runs])
+    row('driver real-time factor', [_fmt(r['driver']['real_time_factor'], '.4f') for r in runs])
+    row('driver steps', [_fmt(r['driver']['steps'], '.0f') for r in runs])
+    row('driver late steps %', [_fmt(r['driver'].get('late_steps_percent'), '.3f')
+                                for r in runs])
+    row('driver steps dropped %', [_fmt(r['driver'].get('steps_dropped_percent'), '.3f')
+                                   for r in runs])
+    row('driver overruns', [_fmt(r['driver']['overruns'], '.0f') for r in runs])
+    if 'fail_safe_trips' in runs[0]:
+        row('fail-safe trips', [_fmt(r['fail_safe_trips'], '.0f') for r in runs])
+        row('engagements (contacts reacted to)', [_fmt(r['engagements'], '.0f') for r in runs])
+        for k in ('p50', 'p99', 'max'):
+            row(f'sensing->command ms {k} (ctl)',
+                [_fmt((r['latency_controller_ms'] or {}).get(k), '.2f') for r in runs])
+    label = 'sensing->command' if 'fail_safe_trips' in runs[0] else 'sensing->estimate'
+    for k in ('p50', 'p99', 'max'):
+        row(f'{label} ms {k} (seen)', [_fmt(r['latency_observed_ms'][k], '.2f')
+                                        for r in runs])
+    print('\ntopic rates (Hz):')
+    topics = sorted({t for r in runs for t in r['topic_rates_hz']})
+    for t in topics:
+        row(f'  {t}', [_fmt(r['topic_rates_hz'].get(t)) for r in runs])
+    for r in runs:
+        if 'bag_mb' in r:
+            print(f'bag: {r["bag_mb"]:.1f} MB')
+
+
+def bench_graph(args) -> int:
+    workload = WORKLOADS[args.scenario]
+    tmp = Path(tempfile.mkdtemp(prefix='tactile_arm_bench_graph_'))
+    runs = []
+    try:
+        for record in ([False, True] if args.record else [False]):
+            print(f'bench graph {args.scenario}: {"with" if record else "without"} a recorder, '
+                  f'{args.duration:g} s window ...', flush=True)
+            runs.append(run_once(workload, args.duration, record, args.set, args.arg, tmp))
+    except RuntimeError as exc:
+        print(f'tactile-arm bench graph: {exc}', file=sys.stderr)
+        return 1
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    print_figures(runs)
+    if args.json:
+        with open(args.json, 'w') as fh:
+            json.dump({'scenario': args.scenario, 'duration_s': args.duration, 'runs': runs},
+                      fh, indent=2)
+    return 0
