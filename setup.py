@@ -16,6 +16,8 @@ NODE_EXECUTABLES = {
     'admittance_controller': 'tactile_arm.nodes.admittance_controller:main',
     'teleop': 'tactile_arm.nodes.teleop:main',
 }
+# not a node: several of them in one process (`tactile-arm launch <scenario> --compose`)
+CONTAINER = 'container = tactile_arm.nodes.container:main'
 
 setup(
     name=package_name,
@@ -40,6 +42,6 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [f'{name} = {target}' for name, target in NODE_EXECUTABLES.items()]
-        + ['tactile-arm = tactile_arm.cli.main:main'],
+        + [CONTAINER, 'tactile-arm = tactile_arm.cli.main:main'],
     },
 )

@@ -26,6 +26,6 @@ admittance_controller:
     moving_velocity: 0.01           # [0, 1] rad/s
     observer_gain: 50.0             # [0.1, 10000] 1/s
     observer_threshold_Nm: 2.0      # [0.001, 1000] N m on the driven joints
-    joint_states_per_command: 2     # [1, 100] 500 Hz on 1 kHz joint states
+    joint_states_per_command: 1     # [1, 100] a command per 500 Hz joint state
     operator_timeout_s: 0.1         # [0.001, 10] sim s
     diagnostics_period_s: 1.0       # [0.1, 10] wall s

@@ -6,7 +6,9 @@ arm_driver:
     link: soft                      # soft (TacLink) | stiff (acrylic pipe + silicone pad)
     physics_rate_hz: 1000.0         # [100, 5000]
     mode: realtime                  # realtime | lockstep
-    real_time_factor: 1.0           # [0.01, 10]
+    publish_clock: false            # false: system-clock stamps; true: sim time + /clock
+    real_time_factor: 1.0           # [0.01, 10]; other than 1 needs publish_clock
+    control_rate_hz: 500.0          # [1, 5000] /joint_states (the UR5e's 500 Hz interface)
     lockstep_steps_per_command: 2   # [1, 100]
     lockstep_timeout_s: 1.0         # [0.001, 60] wall seconds
     command_timeout_s: 0.05         # [0.001, 1] stale commands -> hold zero velocity
@@ -16,7 +18,6 @@ arm_driver:
     protective_stop: true
     max_contact_force_N: 100.0      # [0.1, 1000]
     max_servo_torque_scale: 1.0     # [0.01, 1] of each joint's torque limit
-    joint_state_divisor: 1          # [1, 100]
-    sensor_rate_hz: 500.0           # [1, 5000] patch contacts, ground truth
-    skin_nodes_rate_hz: 100.0       # [1, 1000] TacLink node positions
+    sensor_rate_hz: 500.0           # [1, 5000] patch contacts, ground truth (divides physics)
+    skin_nodes_rate_hz: 100.0       # [1, 1000] TacLink node positions = camera frame rate
     diagnostics_period_s: 1.0       # [0.1, 10]

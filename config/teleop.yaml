@@ -4,7 +4,7 @@ teleop:
   ros__parameters:
     mode: scripted                  # scripted | interactive (needs a tty on stdin)
     profile_file: ''                # a path or a name in config/teleop_profiles/; '': hold still
-    rate_hz: 500.0                  # [1, 5000] on the node clock (sim time)
+    rate_hz: 100.0                  # [1, 5000] on the node clock (an operator: <= 100 Hz)
     n_joints: 6                     # [1, 12]
     jog_joint: 0                    # [0, 11] interactive: 0 = joint 1
     jog_speed: 0.2                  # [0, 3.14159] rad/s

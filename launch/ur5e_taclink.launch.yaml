@@ -9,6 +9,7 @@
 launch:
 - arg: {name: link, default: soft}
 - arg: {name: mode, default: realtime}
+- arg: {name: use_sim_time, default: 'false'}   # true: sim time + /clock (slowed, lockstep)
 - arg: {name: strategy, default: reactive}
 - arg: {name: contact_source, default: estimate}
 - arg: {name: contact_wrench, default: /contact/wrench}
@@ -25,6 +26,7 @@ launch:
     - {name: scenario, value: ur5e_taclink}
     - {name: link, value: $(var link)}
     - {name: mode, value: $(var mode)}
+    - {name: publish_clock, value: $(var use_sim_time)}
 - node:
     pkg: tactile_arm
     exec: taclink_camera
@@ -32,7 +34,7 @@ launch:
     if: $(var sensing)
     param:
     - {from: $(find-pkg-share tactile_arm)/config/taclink_camera.yaml}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: tactile_arm
     exec: force_estimator
@@ -40,7 +42,7 @@ launch:
     if: $(var sensing)
     param:
     - {from: $(find-pkg-share tactile_arm)/config/force_estimator.yaml}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}
     - {name: sources, value: taclink}
     - {name: model, value: ur5e_taclink}
     - {name: joints, value: 'shoulder_pan_joint,shoulder_lift_joint,elbow_joint,wrist_1_joint,wrist_2_joint,wrist_3_joint'}
@@ -50,7 +52,7 @@ launch:
     name: admittance_controller
     param:
     - {from: $(find-pkg-share tactile_arm)/config/admittance_controller.yaml}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}
     - {name: link, value: $(var link)}
     - {name: strategy, value: $(var strategy)}
     - {name: contact_source, value: $(var contact_source)}
@@ -62,6 +64,6 @@ launch:
     if: $(var teleop)
     param:
     - {from: $(find-pkg-share tactile_arm)/config/teleop.yaml}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}
     - {name: profile_file, value: $(var profile)}
     ros_args: -r /contact/wrench:=$(var contact_wrench)

@@ -5,6 +5,7 @@
 # force_estimator -> /contact/point, /contact/wrench, /contact/regions (world frame)
 launch:
 - arg: {name: mode, default: realtime}
+- arg: {name: use_sim_time, default: 'false'}   # true: sim time + /clock (slowed, lockstep)
 - node:
     pkg: tactile_arm
     exec: arm_driver
@@ -13,24 +14,25 @@ launch:
     - {from: $(find-pkg-share tactile_arm)/config/arm_driver.yaml}
     - {name: scenario, value: whole_arm_4dof}
     - {name: mode, value: $(var mode)}
+    - {name: publish_clock, value: $(var use_sim_time)}
 - node:
     pkg: tactile_arm
     exec: taxel_skin
     name: taxel_skin
     param:
     - {from: $(find-pkg-share tactile_arm)/config/taxel_skin.yaml}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: tactile_arm
     exec: torque_sensors
     name: torque_sensors
     param:
     - {from: $(find-pkg-share tactile_arm)/config/torque_sensors.yaml}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: tactile_arm
     exec: force_estimator
     name: force_estimator
     param:
     - {from: $(find-pkg-share tactile_arm)/config/force_estimator.yaml}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}

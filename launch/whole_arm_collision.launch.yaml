@@ -12,6 +12,7 @@
 # the batch starts 0.02 rad of J1 before the touch, e.g. start_positions:=1.5508,0,0,0).
 launch:
 - arg: {name: mode, default: realtime}
+- arg: {name: use_sim_time, default: 'false'}   # true: sim time + /clock (slowed, lockstep)
 - arg: {name: strategy, default: reactive}
 - arg: {name: start_positions, default: ''}
 - arg: {name: teleop, default: 'false'}
@@ -24,6 +25,7 @@ launch:
     - {from: $(find-pkg-share tactile_arm)/config/arm_driver.yaml}
     - {name: scenario, value: whole_arm_4dof_obstacle}
     - {name: mode, value: $(var mode)}
+    - {name: publish_clock, value: $(var use_sim_time)}
     - {name: start_positions, value: '$(var start_positions)'}
 - node:
     pkg: tactile_arm
@@ -31,21 +33,21 @@ launch:
     name: taxel_skin
     param:
     - {from: $(find-pkg-share tactile_arm)/config/taxel_skin.yaml}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: tactile_arm
     exec: torque_sensors
     name: torque_sensors
     param:
     - {from: $(find-pkg-share tactile_arm)/config/torque_sensors.yaml}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: tactile_arm
     exec: force_estimator
     name: force_estimator
     param:
     - {from: $(find-pkg-share tactile_arm)/config/force_estimator.yaml}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}
     - {name: sources, value: taxel}
     - {name: model, value: whole_arm_4dof_obstacle}
     - {name: joints, value: 'shoulder_pitch,shoulder_roll,upper_arm_yaw,elbow'}
@@ -56,7 +58,7 @@ launch:
     name: admittance_controller
     param:
     - {from: $(find-pkg-share tactile_arm)/config/admittance_controller_whole_arm.yaml}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}
     - {name: strategy, value: $(var strategy)}
 - node:
     pkg: tactile_arm
@@ -65,6 +67,6 @@ launch:
     if: $(var teleop)
     param:
     - {from: $(find-pkg-share tactile_arm)/config/teleop.yaml}
-    - {name: use_sim_time, value: true}
+    - {name: use_sim_time, value: $(var use_sim_time)}
     - {name: n_joints, value: 4}
     - {name: profile_file, value: $(var profile)}

@@ -12,8 +12,9 @@ from typing import Dict
 def register_bench(bsub) -> None:
     d = bsub.add_parser('driver', help='physics steps/s, real-time factor, CPU, jitter',
                         description='Physics steps per second of each scenario in-process; '
-                        'the driver as a separate process at 1 kHz: real-time factor and CPU; '
-                        '/joint_states rate and jitter seen by a subscriber in another process.')
+                        'the driver as a separate process (1 kHz physics, 500 Hz joint '
+                        'states): real-time factor and CPU; /joint_states rate and jitter '
+                        'seen by a subscriber in another process.')
     d.add_argument('--steps', type=int, default=5000, help='in-process steps per scenario')
     d.add_argument('--duration', type=float, default=10.0, help='process run time (s)')
     d.add_argument('--json', default='', help='write the figures to FILE')
@@ -47,9 +48,9 @@ def driver_process(duration: float) -> Dict[str, float]:
     """Start arm_driver as its own process; measure RTF, CPU and /joint_states arrival."""
     import numpy as np
     import rclpy
-    from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from tactile_arm.cli.run import executable_path
+    from tactile_arm.ros import raw_inputs
     from tactile_arm.ros.qos import STREAM
 
     proc = subprocess.Popen([str(executable_path('arm_driver'))], stdout=subprocess.DEVNULL,
@@ -57,13 +58,14 @@ def driver_process(duration: float) -> Dict[str, float]:
     rclpy.init()
     node = rclpy.create_node('bench_driver_subscriber')
     arrivals = []
-    sim_times = []
-    node.create_subscription(JointState, '/joint_states',
-                             lambda _m: arrivals.append(time.monotonic()), STREAM, raw=True)
-    node.create_subscription(
-        Clock, '/clock',
-        lambda m: sim_times.append((time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)),
-        STREAM)
+    sim_times = []      # (arrival, stamp) of /joint_states: the stamps carry the driver's time
+
+    def joint_states(data: bytes) -> None:
+        now = time.monotonic()
+        arrivals.append(now)
+        sim_times.append((now, raw_inputs.seconds(*raw_inputs.stamp(data))))
+
+    node.create_subscription(JointState, '/joint_states', joint_states, STREAM, raw=True)
     try:
         end = time.monotonic() + 30.0
         while not arrivals and time.monotonic() < end:   # discovery
@@ -110,7 +112,8 @@ def bench_driver(args) -> int:
     figures['process'] = driver_process(args.duration)
     p = figures['process']
     iv = p['joint_states_interval_ms']
-    print(f'driver process (ur5e_taclink, 1 kHz, realtime): real-time factor '
+    print(f'driver process (ur5e_taclink, 1 kHz physics, 500 Hz joint states, realtime): '
+          'real-time factor '
           f'{p["real_time_factor"]:.3f}, CPU {p["driver_cpu_percent"]:.0f} % of one core')
     print(f'/joint_states in another process: {p["joint_states_rate_hz"]:.1f} Hz, interval '
           f'mean {iv["mean"]:.3f} ms, std {iv["std"]:.3f} ms, p99 {iv["p99"]:.3f} ms, '

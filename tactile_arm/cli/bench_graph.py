@@ -4,12 +4,14 @@ Launches a scenario's graph as a user does (``tactile-arm launch <scenario>``, t
 scripted), lets it run, and measures from outside, over a window of ``--duration`` wall s:
 
 - CPU of every node process (and of the recorder with ``--record``), from ``/proc``: over the
-  window, and over the 0.5 s slices with a contact (gauge force above 0.05 N): "while
-  pressing";
+  window, and over the 0.5 s slices with a contact (an estimate above 0.05 N on
+  ``/contact/wrench``): "while pressing";
 - the driver: real-time factor (``/joint_states`` stamps against this process's clock), and its
   own counts on ``/diagnostics`` over the window: steps, late steps (a control period late, when
   the driver reports them), overruns and steps dropped;
-- the rate of every topic (this process subscribes to all of them, serialized);
+- the rate of every topic: this process subscribes to all of them (serialized, best effort, so
+  that it adds as little as it can to the publishers' work) for ``RATES_S`` after the window;
+  during the window it subscribes only to what the other figures need (``WINDOW_TOPICS``);
 - sensing-to-command latency: from a camera frame's (or taxel frame's) stamp to the velocity
   command computed from it, as the controller reports it on ``/diagnostics`` (its clock minus
   the estimate's stamp, at the first command after the estimate), p50 / p99 / max; and as this
@@ -40,7 +42,8 @@ import tempfile
 import time
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-CONTACT_FORCE_N = 0.05        # a gauge force above this: the link touches (the metrics' onset)
+CONTACT_FORCE_N = 0.05        # an estimate above this: the link touches (the metrics' onset)
+RATES_S = 3.0                 # after the window: every topic's rate
 CPU_SLICE_S = 0.5
 WARM_UP_S = 3.0               # after every stream flows, before the window opens
 STARTUP_TIMEOUT_S = 120.0
@@ -84,6 +87,9 @@ def register_bench(bsub) -> None:
                    help='more parameter overrides for the launch (repeatable)')
     g.add_argument('--arg', action='append', default=[], metavar='NAME:=VALUE',
                    help='more launch arguments (repeatable)')
+    g.add_argument('--compose', default='', metavar='NODES',
+                   help='launch --compose NODES: these nodes (or "sensing": all but the '
+                   'driver) in one process')
     g.add_argument('--json', default='', help='write the figures to FILE')
     g.set_defaults(bench_main=bench_graph)
 
@@ -165,8 +171,8 @@ class Observed:
     measuring: bool = False
 
 
-KEEP_RAW = ('/joint_states', '/contact/wrench', '/ground_truth/gauge_wrench',
-            '/joint_velocity_controller/commands')
+KEEP_RAW = ('/joint_states', '/contact/wrench', '/joint_velocity_controller/commands')
+WINDOW_TOPICS = KEEP_RAW + ('/diagnostics', '/teleop/joint_velocity')
 SKIP = ('/rosout', '/parameter_events')
 
 
@@ -197,11 +203,15 @@ class Observer:
         self.subscribed: Dict[str, Any] = {}
         self.probe_pub = None
 
-    def discover(self) -> None:
+    def discover(self, every_topic: bool = False) -> None:
+        """Subscribe to the topics of WINDOW_TOPICS that have publishers now (every topic but
+        /rosout and /parameter_events with ``every_topic``)."""
         from tactile_arm.cli.topic import import_type, matching_qos
         from diagnostic_msgs.msg import DiagnosticArray
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self.subscribed or topic in SKIP or not types:
+                continue
+            if not every_topic and topic not in WINDOW_TOPICS:
                 continue
             if not self.node.get_publishers_info_by_topic(topic):
                 continue
@@ -209,7 +219,9 @@ class Observer:
                 cls = import_type(types[0])
             except ValueError:
                 continue
-            qos = matching_qos(self.node, topic)
+            # best effort (but transient local where the publishers latch): a reliable reader
+            # would cost every high-rate publisher about 50 us a message
+            qos = matching_qos(self.node, topic, 'best_effort')
             if topic == '/diagnostics':
                 cb = self._diagnostics_callback
                 self.subscribed[topic] = self.node.create_subscription(
@@ -335,7 +347,7 @@ def observed_latency(seen: Observed, t0: float, t1: float, controller: bool) -> 
 
 
 def run_once(workload: Workload, duration: float, record: bool, sets: Sequence[str],
-             launch_args: Sequence[str], tmp: Path) -> Dict[str, Any]:
+             launch_args: Sequence[str], tmp: Path, compose: str = '') -> Dict[str, Any]:
     """Launch the graph, measure a window of ``duration`` s, stop it; the figures."""
     from tactile_arm.cli.env import child_env, ensure_ament_prefix, stop_process_group
     ensure_ament_prefix()
@@ -343,6 +355,8 @@ def run_once(workload: Workload, duration: float, record: bool, sets: Sequence[s
            *workload.launch_args, *launch_args, '--color', 'never']
     for item in (*workload.sets, *sets):
         cmd += ['--set', item]
+    if compose:
+        cmd += ['--compose', compose]
     bag = tmp / 'bag'
     if record:
         shutil.rmtree(bag, ignore_errors=True)
@@ -400,23 +414,29 @@ def run_once(workload: Workload, duration: float, record: bool, sets: Sequence[s
         t1 = time.monotonic()
         self1 = _self_cpu()
         step(1.5)                    # the diagnostics of the window's end
+        observer.discover(every_topic=True)
+        step(1.0)                    # the new subscriptions match
+        r0 = time.monotonic()
+        step(RATES_S)
+        r1 = time.monotonic()
     finally:
         observer.close()
         stop_process_group(proc)
     log_text = log_path.read_text(errors='replace')
-    return summarise(workload, seen, slices, t0, t1, self1 - self0, log_text,
+    return summarise(workload, seen, slices, t0, t1, (r0, r1), self1 - self0, log_text,
                      bag if record else None)
 
 
 def summarise(workload: Workload, seen: Observed, slices, t0: float, t1: float,
-              observer_cpu_s: float, log_text: str, bag: Optional[Path]) -> Dict[str, Any]:
+              rates_window: Tuple[float, float], observer_cpu_s: float, log_text: str,
+              bag: Optional[Path]) -> Dict[str, Any]:
     import numpy as np
     wall = t1 - t0
     cpu0, cpu1 = slices[0][1], slices[-1][1]
     cpu = {name: 100.0 * (cpu1.get(name, 0.0) - cpu0.get(name, 0.0)) / wall
            for name in sorted(set(cpu1) | set(cpu0))}
     # the slices with a contact: "while pressing"
-    gauge = [(a, _norm3(d)) for a, d in seen.raw['/ground_truth/gauge_wrench'] if t0 <= a <= t1]
+    gauge = [(a, _norm3(d)) for a, d in seen.raw['/contact/wrench'] if t0 <= a <= t1]
     g_t = np.array([a for a, _ in gauge])
     g_f = np.array([f for _, f in gauge])
     press_wall, press_cpu = 0.0, defaultdict(float)
@@ -428,9 +448,12 @@ def summarise(workload: Workload, seen: Observed, slices, t0: float, t1: float,
                 press_cpu[name] += cb[name] - ca.get(name, 0.0)
     pressing = ({name: 100.0 * v / press_wall for name, v in sorted(press_cpu.items())}
                 if press_wall > 0 else {})
-    # the driver's real-time factor from the stamps of /joint_states
-    js = [(a, _stamp_s(d)) for a, d in seen.raw['/joint_states'] if t0 <= a <= t1]
-    rtf = ((js[-1][1] - js[0][1]) / (js[-1][0] - js[0][0])) if len(js) > 1 else None
+    # the driver's real-time factor: its sim time on /diagnostics against this process's clock
+    loop = [(a, _number(_status_values(m, 'arm_driver: loop'), 'sim_time_s'))
+            for a, m in seen.diagnostics if t0 <= a <= t1 + 1.5]
+    loop = [(a, sim) for a, sim in loop if sim is not None]
+    rtf = ((loop[-1][1] - loop[0][1]) / (loop[-1][0] - loop[0][0])
+           if len(loop) > 1 and loop[-1][0] > loop[0][0] else None)
     d0 = _last_values(seen.diagnostics, 'arm_driver: loop', t0)
     d1 = _last_values(seen.diagnostics, 'arm_driver: loop', t1 + 1.5)
     steps = _delta(d0, d1, 'steps')
@@ -443,7 +466,8 @@ def summarise(workload: Workload, seen: Observed, slices, t0: float, t1: float,
         for key in ('late_steps', 'steps_dropped'):
             if driver[key] is not None:
                 driver[f'{key}_percent'] = 100.0 * driver[key] / steps
-    rates = {topic: sum(1 for a in arr if t0 <= a <= t1) / wall
+    r0, r1 = rates_window
+    rates = {topic: sum(1 for a in arr if r0 <= a <= r1) / (r1 - r0)
              for topic, arr in sorted(seen.arrivals.items())}
     figures: Dict[str, Any] = {
         'scenario': workload.launch, 'record': bag is not None, 'window_s': wall,
@@ -510,9 +534,9 @@ def print_figures(runs: List[Dict[str, Any]]) -> None:
                 [_fmt((r['latency_controller_ms'] or {}).get(k), '.2f') for r in runs])
     label = 'sensing->command' if 'fail_safe_trips' in runs[0] else 'sensing->estimate'
     for k in ('p50', 'p99', 'max'):
-        row(f'{label} ms {k} (seen)', [_fmt(r['latency_observed_ms'][k], '.2f')
-                                        for r in runs])
-    print('\ntopic rates (Hz):')
+        row(f'{label} ms {k} (seen)',
+            [_fmt(r['latency_observed_ms'][k], '.2f') for r in runs])
+    print(f'\ntopic rates (Hz, over {RATES_S:g} s after the window):')
     topics = sorted({t for r in runs for t in r['topic_rates_hz']})
     for t in topics:
         row(f'  {t}', [_fmt(r['topic_rates_hz'].get(t)) for r in runs])
@@ -529,7 +553,8 @@ def bench_graph(args) -> int:
         for record in ([False, True] if args.record else [False]):
             print(f'bench graph {args.scenario}: {"with" if record else "without"} a recorder, '
                   f'{args.duration:g} s window ...', flush=True)
-            runs.append(run_once(workload, args.duration, record, args.set, args.arg, tmp))
+            runs.append(run_once(workload, args.duration, record, args.set, args.arg, tmp,
+                                 args.compose))
     except RuntimeError as exc:
         print(f'tactile-arm bench graph: {exc}', file=sys.stderr)
         return 1

@@ -235,7 +235,8 @@ def graph_latency_figures(duration: float, rtf: float = 0.5) -> Dict[str, Any]:
     config = share_dir() / 'config'
     commands = [
         [str(executable_path('arm_driver')), '--ros-args', '--params-file',
-         str(config / 'arm_driver.yaml'), '-p', f'real_time_factor:={rtf}'],
+         str(config / 'arm_driver.yaml'), '-p', f'real_time_factor:={rtf}', '-p',
+         'publish_clock:=true'],                         # sim time: the others follow
         [str(executable_path('taclink_camera')), '--ros-args', '--params-file',
          str(config / 'taclink_camera.yaml'), '-p', 'use_sim_time:=true'],
         [str(executable_path('force_estimator')), '--ros-args', '--params-file',

@@ -29,13 +29,16 @@ def demo_main(args) -> int:
     except ValueError as error:
         print(f'tactile-arm demo: {error}', file=sys.stderr)
         return 2
-    print('$ tactile-arm launch ur5e_taclink teleop:=true '
-          f'--set arm_driver.real_time_factor={cfg.real_time_factor}'
+    real_time = cfg.real_time_factor == 1.0
+    print('$ tactile-arm launch ur5e_taclink teleop:=true'
+          + ('' if real_time else ' use_sim_time:=true '
+             f'--set arm_driver.real_time_factor={cfg.real_time_factor}')
           + (f' --record {cfg.record}' if cfg.record else ''), flush=True)
     print(f'starting arm_driver, taclink_camera, force_estimator, admittance_controller and '
           f'teleop; then joint 1 at {cfg.speed} rad/s toward the gauge for {cfg.sim_duration} s '
-          f'of sim time (the driver at {cfg.real_time_factor}x real time: the five processes '
-          'share this machine\'s cores, and every node runs in sim time)', flush=True)
+          + ('in real time (stamps from the system clock)' if real_time else
+             f'of sim time (the driver at {cfg.real_time_factor}x real time, every node in sim '
+             'time)'), flush=True)
     last = [-1]
 
     tty = sys.stdout.isatty()
@@ -54,9 +57,11 @@ def demo_main(args) -> int:
         print(f'tactile-arm demo: {error}', file=sys.stderr)
         return 1
     m = trial.metrics
-    print('\ncontroller modes (sim time):')
+    t0 = trial.t_start
+    print('\ncontroller modes (s from the operator\'s start):')
     for t, mode in trial.modes:
-        print(f'  t = {t:6.3f} s  {mode}')
+        if math.isfinite(t):
+            print(f'  t = {t - t0:6.3f} s  {mode}')
     if not m.collided:
         print(f'no collision: {m.reason}', file=sys.stderr)
         return 1
@@ -66,7 +71,7 @@ def demo_main(args) -> int:
     def ms(value: float) -> str:
         return f'{value * 1e3:7.1f} ms' if math.isfinite(value) else '    n/a   '
 
-    print(f'\ncollision at t = {m.onset_time:.3f} s (gauge force above 0.05 N)')
+    print(f'\ncollision at t = {m.onset_time - t0:.3f} s (gauge force above 0.05 N)')
     print(f'{"metric":34s} {"this run":>12s} {"paper, Table I":>18s}')
     print(f'{"reactive time":34s} {ms(m.reactive_time):>12s} '
           + (f'{paper[0][0]:7.1f} +- {paper[0][1]:.1f} ms' if paper else ''))
@@ -101,6 +106,6 @@ def add_parser(sub) -> None:
                    help='rad/s of joint 1 toward the gauge (a shipped teleop profile)')
     p.add_argument('--strategy', choices=('reactive', 'stop', 'none'), default='reactive')
     p.add_argument('--duration', type=float, default=3.0, help='s of sim time of the trial')
-    p.add_argument('--real-time-factor', type=float, default=0.25,
-                   help='of the driver (the others follow its /clock)')
+    p.add_argument('--real-time-factor', type=float, default=1.0,
+                   help='of the driver; other than 1 runs the graph in sim time (/clock)')
     p.add_argument('--record', default='', metavar='DIR', help='also record the run (rosbag2)')

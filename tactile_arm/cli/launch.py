@@ -142,6 +142,34 @@ def parse_launch(path: Path, launch_args: Dict[str, str]) -> List[NodeAction]:
     return nodes
 
 
+COMPOSE_SENSING = 'sensing'      # --compose sensing: every node but the driver
+
+
+def compose(nodes: Sequence[NodeAction], spec: str, exe_dir: Path
+            ) -> Tuple[List[NodeAction], Optional[Tuple[str, List[str]]]]:
+    """Split ``nodes`` for ``--compose``: the ones that keep a process of their own, and the
+    (name, command) of the container process that runs the others on one executor."""
+    if not spec:
+        return list(nodes), None
+    by_name = {n.name: n for n in nodes}
+    if spec == COMPOSE_SENSING:
+        names = [n.name for n in nodes if n.executable != 'arm_driver']
+    else:
+        names = [s.strip() for s in spec.split(',') if s.strip()]
+        unknown = [n for n in names if n not in by_name]
+        if unknown:
+            raise LaunchError(f'--compose: no node {", ".join(unknown)} in this launch; nodes: '
+                              f'{", ".join(by_name)}')
+    if len(names) < 2:
+        raise LaunchError(f'--compose {spec!r}: needs at least two nodes of the launch')
+    command = [str(exe_dir / 'container')]
+    for name in names:
+        node_cmd = by_name[name].command(exe_dir)
+        command += ['--node', by_name[name].executable] + node_cmd[1:]
+    rest = [n for n in nodes if n.name not in names]
+    return rest, ('+'.join(names), command)
+
+
 def apply_overrides(nodes: Sequence[NodeAction], sets: Sequence[str]) -> None:
     by_name = {n.name: n for n in nodes}
     for item in sets:
@@ -261,12 +289,16 @@ def launch_main(args) -> int:
         for n in nodes:
             if not (exe_dir / n.executable).exists():
                 raise LaunchError(f'node {n.name}: no executable {n.executable} in {exe_dir}')
+        nodes, container = compose(nodes, getattr(args, 'compose', ''), exe_dir)
     except (LaunchError, FileNotFoundError, KeyError) as exc:
         print(f'tactile-arm launch: {exc}', file=sys.stderr)
         return 2
+    commands = [(n.name, n.command(exe_dir)) for n in nodes]
+    if container is not None:
+        commands.append(container)
     if args.dry_run:
-        for n in nodes:
-            print(' '.join(n.command(exe_dir)))
+        for _, cmd in commands:
+            print(' '.join(cmd))
         return 0
     colour = args.color == 'always' or (args.color == 'auto' and sys.stdout.isatty())
     group = ProcessGroup(colour)
@@ -289,8 +321,8 @@ def launch_main(args) -> int:
             except LaunchError as error:
                 print(f'tactile-arm launch: {error}', file=sys.stderr, flush=True)
                 return 1
-        for n in nodes:
-            group.start(n.name, n.command(exe_dir), env)
+        for name, cmd in commands:
+            group.start(name, cmd, env)
         print(f'[launch] {args.scenario}: started {", ".join(group.procs)}'
               + (f'; recording to {args.record}' if recorder else ''), flush=True)
         died: Optional[Tuple[str, int]] = None

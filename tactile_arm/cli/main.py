@@ -40,6 +40,10 @@ def _add_launch(sub) -> None:
                    help='chunk compression of --record')
     p.add_argument('--duration', type=float, default=0.0, metavar='S',
                    help='stop everything after S seconds of wall time (0: run until Ctrl-C)')
+    p.add_argument('--compose', default='', metavar='NODES',
+                   help='run these nodes (comma-separated names, or "sensing": every node but '
+                   'arm_driver) in one process on one executor (the `container` executable) '
+                   'instead of one process each')
 
 
 def _add_topic(sub) -> None:

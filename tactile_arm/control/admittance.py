@@ -283,7 +283,10 @@ class AdmittanceRule(CollisionStrategy):
 
     def discretization(self, dt: float) -> Tuple[np.ndarray, np.ndarray]:
         """Exact zero-order-hold matrices of the driven joints for Eq. 3 with feedback on the
-        virtual state: [e, v]+ = A_d [e, v] + B_d tau_c, e = q_d - q_ref (cached per dt)."""
+        virtual state: [e, v]+ = A_d [e, v] + B_d tau_c, e = q_d - q_ref (cached per dt to the
+        microsecond: differences of system-clock stamps, ~1.8e9 s, carry up to 2.4e-7 s of
+        floating-point rounding, and a new matrix exponential each step costs ~90 us)."""
+        dt = round(dt, 6)
         if dt != self._cache_dt:
             m = self._m[self._driven]
             c = self._c[self._driven]

@@ -164,8 +164,10 @@ def first_non_finite(**values) -> Optional[str]:
     """Name of the first argument that holds a NaN or inf, or None."""
     total = 0.0
     for value in values.values():
-        if value is not None:
-            total += float(np.sum(value))
+        if value is None:
+            continue
+        # (the ndarray method: a third of np.sum's cost on the controller's small vectors)
+        total += float(value.sum()) if isinstance(value, np.ndarray) else float(np.sum(value))
     if math.isfinite(total):  # fast path: NaN and inf propagate through the sum
         return None
     for name, value in values.items():

@@ -103,7 +103,10 @@ class ControllerStep:
 
 
 def _finite(*arrays) -> bool:
-    return all(np.all(np.isfinite(a)) for a in arrays)
+    for a in arrays:
+        if not np.isfinite(a).all():
+            return False
+    return True
 
 
 class CollisionController:

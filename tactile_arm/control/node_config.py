@@ -81,8 +81,8 @@ ADMITTANCE_CONTROLLER_PARAMS = (
     ParamSpec('observer_threshold_Nm', 2.0,
               'tau-observer contact threshold on |r_i| of the driven joints (N m)',
               min_value=0.001, max_value=1000.0),
-    ParamSpec('joint_states_per_command', 2,
-              'One command per this many /joint_states (2: 500 Hz on 1 kHz physics)',
+    ParamSpec('joint_states_per_command', 1,
+              'One command per this many /joint_states (1: every one of the driver\'s 500 Hz)',
               min_value=1, max_value=100),
     ParamSpec('operator_timeout_s', 0.1,
               'No /teleop/joint_velocity for this long (sim s) -> operator command zero',
@@ -147,8 +147,9 @@ TELEOP_PARAMS = (
     ParamSpec('profile_file', '',
               'Scripted profile YAML: a path, or a name in config/teleop_profiles/ (e.g. '
               f'{EXPERIMENT_PROFILE}); empty: hold still; a change restarts the profile'),
-    ParamSpec('rate_hz', 500.0, 'Rate of /teleop/joint_velocity (on the node clock: sim time)',
-              min_value=1.0, max_value=5000.0, read_only=True),
+    ParamSpec('rate_hz', 100.0, 'Rate of /teleop/joint_velocity, on the node clock (the '
+              'system clock; sim time with use_sim_time); an operator\'s input needs at most '
+              '100 Hz', min_value=1.0, max_value=5000.0, read_only=True),
     ParamSpec('n_joints', 6, 'Joints of the command (a profile must have as many)',
               min_value=1, max_value=12, read_only=True),
     ParamSpec('jog_joint', 0, 'Interactive: the joint jogged at start (0-based; 0 = joint 1)',

@@ -7,10 +7,17 @@ The contact comes from ``/contact/wrench`` + ``/contact/point`` (world frame, fo
 tau_c = J_c^T F_c with J_c from the MJCF, Eq. 4) or, with ``contact_source:=observer``, from the
 tau-observer on the joint torques (the stiff link, Sec. IV-C).
 
-One command per ``joint_states_per_command`` joint states (500 Hz on the driver's 1 kHz), on
-``/joint_velocity_controller/commands``: the freshest state, the same in real time and in the
-driver's lockstep mode (which advances 2 steps per command). A silent contact estimate while the
-arm moves trips the fail-safe: zero velocity and an ERROR on ``/diagnostics`` until it resumes.
+Event-driven, as ros2_control's read-update-write loop: one command on
+``/joint_velocity_controller/commands`` per ``joint_states_per_command`` joint states (each of
+the driver's 500 Hz states by default), stamped by the state it answers; no timer and no
+/clock (the stamps carry the time), the same in real time and in the driver's lockstep mode.
+The 500 Hz streams are serialized in and out (``ros/raw_inputs.py``, ``ros/raw_outputs.py``).
+A silent contact estimate while the arm moves trips the fail-safe: zero velocity and an ERROR
+on ``/diagnostics`` until it resumes.
+
+Sensing-to-command latency: at the first command after each new contact estimate, the node's
+clock (the system clock; sim time with use_sim_time) minus the estimate's stamp (the camera
+frame's or taxel frame's), reported on ``/diagnostics`` (p50, p99, max).
 
 Outputs for the experiments: ``~/mode`` (std_msgs/String, latched, on change: pass_through,
 reactive, stopped, refused, fail_safe, hold) and ``~/commanded_velocity`` (sensor_msgs/
@@ -18,9 +25,12 @@ JointState stamped with the joint state it answers: velocity = qd_d, effort = ta
 Service ``~/clear`` (std_srvs/Trigger) releases a latched reaction.
 """
 
+from collections import deque
 import sys
 import time
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Deque, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, WrenchStamped
@@ -37,24 +47,26 @@ from tactile_arm.control.controller import (
 from tactile_arm.control.node_config import (
     ADMITTANCE_CONTROLLER_PARAMS, check_controller_params, controller_config)
 from tactile_arm.ros import diagnostics as diag
-from tactile_arm.ros.conversions import from_time, to_time
+from tactile_arm.ros import raw_inputs, raw_outputs
+from tactile_arm.ros.conversions import to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, STREAM
+from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, SENSOR, STREAM
 
 COMMAND_TOPIC = '/joint_velocity_controller/commands'
 WARN_THROTTLE_S = 1.0
 HOLD_LOG_THROTTLE_S = 10.0
 ENGAGED = ('reactive', 'stopped')
 CONTACT_FRAMES = ('', 'world')
-JOINT_STATE_RATE_HZ = 1000.0      # the driver's default /joint_states rate
+JOINT_STATE_RATE_HZ = 500.0       # the driver's default /joint_states rate (control_rate_hz)
+LATENCY_SAMPLES = 100_000         # sensing-to-command latencies kept for the percentiles
 
 
 class AdmittanceController(Node):
     """Operator command + contact estimate -> strategy -> joint velocity command."""
 
-    def __init__(self) -> None:
-        super().__init__('admittance_controller')
+    def __init__(self, **node_options) -> None:
+        super().__init__('admittance_controller', **node_options)
         self.params = declare(self, ADMITTANCE_CONTROLLER_PARAMS,
                               on_change=self.parameters_changed, check=check_controller_params)
         p = self.params
@@ -65,7 +77,14 @@ class AdmittanceController(Node):
         self._index_cache: Dict[Tuple[str, ...], Optional[List[int]]] = {}
         self._last_stamp = None
         self._states = 0
-        self._last_command: Optional[Float64MultiArray] = None
+        self._last_command: Optional[bytes] = None
+        self.command_msg = raw_outputs.Float64ArrayTemplate(len(self.joint_names))
+        self.commanded_msg = raw_outputs.JointStateTemplate(self.joint_names,
+                                                            arrays=('velocity', 'effort'))
+        self._estimate_ns: Optional[int] = None     # stamp of an estimate not yet acted on
+        self._joint_state_reader = raw_inputs.JointStateReader()
+        self._joint_torque_reader = raw_inputs.JointStateReader()
+        self.latencies_ms: Deque[float] = deque(maxlen=LATENCY_SAMPLES)
         self._last_step: Optional[ControllerStep] = None
         self._mode = ''
         self._engaged_since = float('nan')
@@ -79,7 +98,7 @@ class AdmittanceController(Node):
                                                    for_rate(STREAM, command_rate))
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.joint_state_sub = self.create_subscription(
-            JointState, '/joint_states', self.joint_states_callback, STREAM)
+            JointState, '/joint_states', self.joint_states_callback, SENSOR, raw=True)
         self.teleop_sub = self.create_subscription(
             Float64MultiArray, '/teleop/joint_velocity', self.teleop_callback, COMMAND)
         self.wrench_sub = self.create_subscription(
@@ -87,7 +106,7 @@ class AdmittanceController(Node):
         self.point_sub = self.create_subscription(
             PointStamped, '/contact/point', self.contact_point_callback, STREAM)
         self.torque_sub = self.create_subscription(
-            JointState, '/joint_torques', self.joint_torques_callback, STREAM)
+            JointState, '/joint_torques', self.joint_torques_callback, SENSOR, raw=True)
         self.clear_srv = self.create_service(Trigger, '~/clear', self.clear_callback)
         self.diag_timer = self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -126,7 +145,12 @@ class AdmittanceController(Node):
                 self._index_cache[key] = None
         return self._index_cache[key]
 
-    def joint_states_callback(self, msg: JointState) -> None:
+    def joint_states_callback(self, buffer: bytes) -> None:
+        try:
+            msg = self._joint_state_reader.read(buffer)
+        except raw_inputs.CdrError as exc:
+            self.reject('joint_states_malformed', f'/joint_states refused: {exc}')
+            return
         idx = self._indices(msg.name)
         n = len(msg.name)
         if idx is None or len(msg.position) != n or len(msg.velocity) != n:
@@ -134,14 +158,13 @@ class AdmittanceController(Node):
                         f'/joint_states refused: needs position and velocity of '
                         f'{", ".join(self.joint_names)}')
             return
-        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        stamp = (msg.sec, msg.nanosec)
         repeated = stamp == self._last_stamp
         self._last_stamp = stamp
         self.counts['joint_states'] += 1
-        effort = [msg.effort[i] for i in idx] if len(msg.effort) == n else None
-        reason = self.controller.joint_state(from_time(msg.header.stamp),
-                                             [msg.position[i] for i in idx],
-                                             [msg.velocity[i] for i in idx], effort)
+        effort = msg.effort[idx] if len(msg.effort) == n else None
+        reason = self.controller.joint_state(raw_inputs.seconds(msg.sec, msg.nanosec),
+                                             msg.position[idx], msg.velocity[idx], effort)
         if reason == 'time_reset':
             self._states = 0
             self.get_logger().warn('joint state time went backwards (world reset?): the '
@@ -158,7 +181,7 @@ class AdmittanceController(Node):
             if (self._states - 1) % self.params['joint_states_per_command']:
                 return
         try:
-            self.control_step(msg)
+            self.control_step(stamp)
         except RCLError:
             if self.context.ok():
                 raise   # a shutdown (Ctrl-C) mid-callback invalidates the publishers: quiet
@@ -183,6 +206,7 @@ class AdmittanceController(Node):
                         'sign of life for the fail-safe)')
         else:
             self.counts['contact_estimates'] += 1
+            self._estimate_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
     def contact_point_callback(self, msg: PointStamped) -> None:
         if msg.header.frame_id not in CONTACT_FRAMES:
@@ -194,13 +218,20 @@ class AdmittanceController(Node):
         if reason is not None:
             self.reject(f'contact_point_{reason}', '/contact/point with NaN or Inf refused')
 
-    def joint_torques_callback(self, msg: JointState) -> None:
+    def joint_torques_callback(self, buffer: bytes) -> None:
+        if self.params['contact_source'] != 'observer':
+            return      # only the tau-observer uses them
+        try:
+            msg = self._joint_torque_reader.read(buffer)
+        except raw_inputs.CdrError as exc:
+            self.reject('joint_torques_malformed', f'/joint_torques refused: {exc}')
+            return
         idx = self._indices(msg.name)
         if idx is None or len(msg.effort) != len(msg.name):
             self.reject('joint_torques_wrong_joints', '/joint_torques refused: needs the '
                         f'effort of {", ".join(self.joint_names)}')
             return
-        reason = self.controller.joint_torques([msg.effort[i] for i in idx])
+        reason = self.controller.joint_torques(msg.effort[idx])
         if reason is not None:
             self.reject(f'joint_torques_{reason}', f'/joint_torques: {reason} refused')
 
@@ -214,19 +245,20 @@ class AdmittanceController(Node):
         return response
 
     # --- the control step --------------------------------------------------------------------
-    def control_step(self, state: JointState) -> None:
+    def control_step(self, stamp: Tuple[int, int]) -> None:
         step = self.controller.command(time.monotonic())
-        command = Float64MultiArray(data=step.joint_velocity.tolist())
+        command = self.command_msg.serialize(step.joint_velocity)
         self.command_pub.publish(command)
+        if self._estimate_ns is not None:        # the first command after a new estimate
+            latency_ns = self.get_clock().now().nanoseconds - self._estimate_ns
+            self.latencies_ms.append(1e-6 * latency_ns)
+            self._estimate_ns = None
         self._last_command = command
         self._last_step = step
         self.counts['commands'] += 1
-        commanded = JointState()
-        commanded.header.stamp = state.header.stamp
-        commanded.name = self.joint_names
-        commanded.velocity = command.data
-        commanded.effort = step.external_torque.tolist()
-        self.commanded_pub.publish(commanded)
+        self.commanded_pub.publish(self.commanded_msg.serialize(
+            stamp[0] * 1_000_000_000 + stamp[1], velocity=step.joint_velocity,
+            effort=step.external_torque))
         if step.mode != self._mode:
             self.mode_changed(step)
 
@@ -277,7 +309,8 @@ class AdmittanceController(Node):
         else:
             contact_level, contact_msg = diag.OK, 'ok'
         refused = sum(v for k, v in c.items() if k.startswith(('joint_states_', 'operator_',
-                                                               'joint_torques_')))
+                                                               'joint_torques_'))
+                      and k != 'joint_states')
         tau_c = step.external_torque if step is not None else [0.0]
         qd_d = step.joint_velocity if step is not None else [0.0]
         age = wd.age(t)
@@ -305,15 +338,31 @@ class AdmittanceController(Node):
                         f'{refused} refused inputs' if refused else 'ok',
                         {'joint_states': c['joint_states'],
                          'joint_states_refused': c['joint_states_wrong_joints']
-                         + c['joint_states_non_finite'],
+                         + c['joint_states_non_finite'] + c['joint_states_malformed'],
                          'operator_age_ms': (1e3 * ctl.operator_age()
                                              if ctl.operator_age() != float('inf') else -1.0),
                          'operator_non_finite': c['operator_non_finite'],
                          'operator_wrong_length': c['operator_wrong_length'],
                          'joint_torques_refused': c['joint_torques_wrong_joints']
-                         + c['joint_torques_non_finite'] + c['joint_torques_wrong_length']}),
+                         + c['joint_torques_non_finite'] + c['joint_torques_wrong_length']
+                         + c['joint_torques_malformed']}),
+            self.latency_status(),
         ]
         self.diag_pub.publish(diag.array(to_time(t), statuses))
+
+    def latency_status(self):
+        """Sensing-to-command latency since the start: the estimate's stamp to the command."""
+        values: Dict[str, Any] = {'sensing_to_command_count': len(self.latencies_ms)}
+        if self.latencies_ms:
+            ms = np.fromiter(self.latencies_ms, dtype=float)
+            p50, p99 = np.percentile(ms, [50, 99])
+            values.update({'sensing_to_command_ms_p50': float(p50),
+                           'sensing_to_command_ms_p99': float(p99),
+                           'sensing_to_command_ms_max': float(ms.max())})
+            message = f'p50 {p50:.2f} ms, p99 {p99:.2f} ms, max {ms.max():.2f} ms'
+        else:
+            message = 'no contact estimate acted on yet'
+        return diag.status('admittance_controller: latency', diag.OK, message, values)
 
 
 def main(args=None) -> None:

@@ -1,12 +1,21 @@
 """arm_driver: the MuJoCo world as a ROS 2 node (a thin adapter over tactile_arm.sim.world).
 
-Publishes /clock, /joint_states, the raw physical quantities the sensor nodes transduce and the
-ground truth; runs the UR-like joint velocity loop on /joint_velocity_controller/commands; a
-protective stop latches on excessive force or torque (reset: ~/reset_protective_stop).
+Publishes /joint_states at the UR5e interface's ``control_rate_hz`` (500 Hz; physics runs at
+``physics_rate_hz``, 1 kHz, in between), the raw physical quantities the sensor nodes transduce
+and the ground truth; runs the UR-like joint velocity loop on
+/joint_velocity_controller/commands; a protective stop latches on excessive force or torque
+(reset: ~/reset_protective_stop).
 
-Modes: ``realtime`` paces physics by the wall clock; ``lockstep`` advances
-``lockstep_steps_per_command`` steps per command received (or after ``lockstep_timeout_s`` wall
-seconds without one), so two runs with the same inputs are bit-identical.
+Time: with ``publish_clock`` false (the default, like a real robot driver) every stamp is the
+system clock's time of the step and there is no /clock: the other nodes run without
+use_sim_time and react to their inputs. With ``publish_clock`` true the stamps are sim time from
+0 s and /clock is published with every joint state, for slowed-down (``real_time_factor``) and
+lockstep runs, the other nodes with use_sim_time.
+
+Modes: ``realtime`` paces physics by the wall clock (a timer at ``control_rate_hz`` steps what
+is due); ``lockstep`` advances ``lockstep_steps_per_command`` steps per command received (or
+after ``lockstep_timeout_s`` wall seconds without one), so two runs with the same inputs are
+bit-identical. The hot path publishes serialized messages (``ros/raw_outputs.py``).
 """
 
 import functools
@@ -14,12 +23,13 @@ import math
 import os
 import sys
 import time
-from typing import Any, Dict, Optional
+from typing import Any, Dict, List, Optional
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, WrenchStamped
 from rclpy._rclpy_pybind11 import RCLError
+from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, PointCloud2  # noqa: F401
@@ -27,17 +37,19 @@ from std_msgs.msg import Bool, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from tactile_arm.ros import diagnostics as diag
-from tactile_arm.ros.conversions import joint_state, point_cloud, to_time
+from tactile_arm.ros import raw_inputs, raw_outputs
+from tactile_arm.ros.conversions import point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, STREAM
 from tactile_arm.sim.driver_config import (
-    ARM_DRIVER_PARAMS, check_driver_params, start_positions, world_config)
+    ARM_DRIVER_PARAMS, check_driver_params, start_positions, steps_per, world_config)
 from tactile_arm.sim.velocity_loop import ProtectiveStopConfig
 from tactile_arm.sim.world import ArmWorld
 
 COMMAND_TOPIC = '/joint_velocity_controller/commands'
 MAX_CATCH_UP_STEPS = 50       # realtime: more steps due than this in one tick is an overrun
+NS = 1_000_000_000
 WARN_THROTTLE_S = 1.0
 
 
@@ -63,8 +75,8 @@ def _while_running(callback):
 class ArmDriver(Node):
     """MuJoCo arm, skins, fixture and probe behind the topic contract."""
 
-    def __init__(self) -> None:
-        super().__init__('arm_driver')
+    def __init__(self, **node_options) -> None:
+        super().__init__('arm_driver', **node_options)
         self.params = declare(self, ARM_DRIVER_PARAMS, on_change=self.parameters_changed,
                               check=check_driver_params)
         self.world = ArmWorld(world_config(self.params))
@@ -76,14 +88,21 @@ class ArmDriver(Node):
         self.joint_names = list(spec.joints)
         rate = self.params['physics_rate_hz']
         self.dt = 1.0 / rate
-        self.sensor_every = max(1, round(rate / self.params['sensor_rate_hz']))
-        self.nodes_every = max(1, round(rate / self.params['skin_nodes_rate_hz']))
+        self.control_every = steps_per(self.params, 'control_rate_hz')
+        self.sensor_every = steps_per(self.params, 'sensor_rate_hz')
+        self.nodes_every = steps_per(self.params, 'skin_nodes_rate_hz')
+        self.control_period = self.control_every * self.dt        # sim s
         self.steps = 0
+        self.sim_clock = self.params['publish_clock']
 
-        step_qos = for_rate(STREAM, rate)                          # every physics step
+        control_qos = for_rate(STREAM, rate / self.control_every)
         sensor_qos = for_rate(STREAM, rate / self.sensor_every)
-        self.clock_pub = self.create_publisher(Clock, '/clock', step_qos)
-        self.joint_state_pub = self.create_publisher(JointState, '/joint_states', step_qos)
+        self.clock_pub = (self.create_publisher(Clock, '/clock', control_qos)
+                          if self.sim_clock else None)
+        self.joint_state_pub = self.create_publisher(JointState, '/joint_states', control_qos)
+        self.joint_state_msg = raw_outputs.JointStateTemplate(self.joint_names)
+        self.wrench_msg = raw_outputs.StampedDoublesTemplate('world', 6)
+        self.point_msg = raw_outputs.StampedDoublesTemplate('world', 3)
         self.gauge_pub = self.create_publisher(WrenchStamped, '/ground_truth/gauge_wrench',
                                                sensor_qos)
         self.contact_wrench_pub = self.create_publisher(
@@ -100,7 +119,7 @@ class ArmDriver(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
 
         self.command_sub = self.create_subscription(
-            Float64MultiArray, COMMAND_TOPIC, self.command_callback, COMMAND)
+            Float64MultiArray, COMMAND_TOPIC, self.command_callback, COMMAND, raw=True)
         if spec.probe_joints:
             self.probe_sub = self.create_subscription(
                 PointStamped, '/probe/target', self.probe_target_callback, COMMAND)
@@ -111,24 +130,30 @@ class ArmDriver(Node):
 
         self.lockstep = self.params['mode'] == 'lockstep'
         self._stop_reported: Optional[bool] = None
-        self._wall_anchor = time.monotonic()
-        self._sim_anchor = self.world.time
+        self._epoch_ns = 0
+        self._reanchor()
         self._diag_wall = time.monotonic()
         self._diag_sim = self.world.time
         self._diag_cpu = _cpu_seconds()
         self.overruns = 0
+        self._lateness: List[float] = []        # wall s each step was ready after it was due
         self._last_command_wall = time.monotonic()
         self.publish_state()
         self.publish_stop_state()
         if self.lockstep:
             self.timer = self.create_timer(0.05, self.lockstep_timeout_callback)
         else:
-            self.timer = self.create_timer(min(self.dt, 0.001), self.realtime_callback)
+            self.timer = self.create_timer(self.control_period / self.params['real_time_factor'],
+                                           self.realtime_callback)
+        # wall periods (the steady clock): diagnostics come also before a first /clock
         self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
-                                            self.diagnostics_callback)
+                                            self.diagnostics_callback,
+                                            clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f'scenario {spec.name} ({self.world.model_name}), {rate:g} Hz physics, '
-            f'{self.params["mode"]} mode, joints: {", ".join(self.joint_names)}')
+            f'{rate / self.control_every:g} Hz joint states, {self.params["mode"]} mode, '
+            f'{"sim time (/clock)" if self.sim_clock else "system-clock stamps"}, '
+            f'joints: {", ".join(self.joint_names)}')
 
     # --- parameters --------------------------------------------------------------------------
     def parameters_changed(self, changed: Dict[str, Any]) -> None:
@@ -141,16 +166,27 @@ class ArmDriver(Node):
                                           for t in self.world.spec.servo_torque_limit))
         if 'real_time_factor' in changed:
             self._reanchor()
+            if not self.lockstep:
+                self.destroy_timer(self.timer)
+                self.timer = self.create_timer(
+                    self.control_period / self.params['real_time_factor'],
+                    self.realtime_callback)
 
     # --- inputs ------------------------------------------------------------------------------
     @_while_running
-    def command_callback(self, msg: Float64MultiArray) -> None:
-        values = msg.data
-        if len(values) != self.world.n:
+    def command_callback(self, buffer: bytes) -> None:
+        try:
+            values = raw_inputs.float64_array_data(buffer)
+        except raw_inputs.CdrError as exc:
+            values = None
+            self.reject('command_malformed', f'malformed command refused: {exc}')
+        if values is None:
+            pass
+        elif len(values) != self.world.n:
             self.reject('command_wrong_length',
                         f'command of length {len(values)} refused: {COMMAND_TOPIC} needs '
                         f'{self.world.n} joint velocities ({", ".join(self.joint_names)})')
-        elif not all(math.isfinite(v) for v in values):
+        elif not np.isfinite(values).all():
             self.reject('command_non_finite', 'command with NaN or Inf refused')
         else:
             self.counts['commands_accepted'] += 1
@@ -200,8 +236,19 @@ class ArmDriver(Node):
 
     # --- stepping ----------------------------------------------------------------------------
     def _reanchor(self) -> None:
+        """Pace from now on from the current sim time; with system-clock stamps the stamps
+        follow the system clock again (after dropped steps the sim time lags it)."""
         self._wall_anchor = time.monotonic()
         self._sim_anchor = self.world.time
+        if not self.sim_clock:
+            self._epoch_ns = time.time_ns() - self._sim_ns()
+
+    def _sim_ns(self) -> int:
+        return int(round(self.world.time * NS))
+
+    def stamp_ns(self) -> int:
+        """The stamp of the current state: sim time, or the system clock's time of the step."""
+        return self._epoch_ns + self._sim_ns()
 
     @_while_running
     def realtime_callback(self) -> None:
@@ -230,61 +277,68 @@ class ArmDriver(Node):
             self.advance(self.params['lockstep_steps_per_command'])
 
     def advance(self, steps: int) -> None:
+        paced = not self.lockstep
+        rtf = self.params['real_time_factor']
         for _ in range(steps):
             if not self.context.ok():   # shutting down (Ctrl-C / SIGTERM) mid-callback
                 return
             self.world.step()
             self.steps += 1
             self.publish_state()
+            if paced:
+                # a state ready more than one control period after it was due is late
+                lateness = (time.monotonic() - self._wall_anchor
+                            - (self.world.time - self._sim_anchor) / rtf)
+                self._lateness.append(lateness)
+                if lateness > self.control_period / rtf:
+                    self.counts['late_steps'] += 1
         if self.world.protective_stop.latched != self._stop_reported:
             self.publish_stop_state()
 
     # --- outputs -----------------------------------------------------------------------------
     def publish_state(self) -> None:
+        """What is due at this step: /joint_states (and /clock) every control period, the
+        sensors and the skin nodes at theirs (all with the same stamp)."""
         w = self.world
-        stamp = to_time(w.time)
-        self.clock_pub.publish(Clock(clock=stamp))
-        if self.steps % self.params['joint_state_divisor'] == 0:
+        steps = self.steps
+        control = steps % self.control_every == 0
+        sensors = steps % self.sensor_every == 0
+        nodes = self.nodes_pub is not None and steps % self.nodes_every == 0
+        if not (control or sensors or nodes):
+            return
+        stamp_ns = self.stamp_ns()
+        if control:
+            if self.clock_pub is not None:
+                self.clock_pub.publish(raw_outputs.clock(stamp_ns))
             # effort = the torque each joint's drive transmits (the joint load the optical
             # torque sensors transduce)
-            self.joint_state_pub.publish(joint_state(
-                stamp, self.joint_names, w.joint_positions(), w.joint_velocities(),
-                w.joint_loads()))
-        if self.steps % self.sensor_every == 0:
-            self.publish_sensors(stamp)
-        if self.nodes_pub is not None and self.steps % self.nodes_every == 0:
-            nodes = w.skin_node_positions()
+            self.joint_state_pub.publish(self.joint_state_msg.serialize(
+                stamp_ns, w.joint_positions(), w.joint_velocities(), w.joint_loads()))
+        if sensors:
+            self.publish_sensors(stamp_ns)
+        if nodes:
+            positions = w.skin_node_positions()
             self.nodes_pub.publish(point_cloud(
-                stamp, 'taclink', ('x', 'y', 'z', 'dx', 'dy', 'dz'),
-                np.hstack([nodes, nodes - w.skin_rest])))
+                _time(stamp_ns), 'taclink', ('x', 'y', 'z', 'dx', 'dy', 'dz'),
+                np.hstack([positions, positions - w.skin_rest])))
 
-    def publish_sensors(self, stamp) -> None:
+    def publish_sensors(self, stamp_ns: int) -> None:
         w = self.world
         force, point = w.contact_summary()
-        wrench = WrenchStamped()
-        wrench.header.stamp = stamp
-        wrench.header.frame_id = 'world'
-        wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z = force.tolist()
-        self.contact_wrench_pub.publish(wrench)
-        pt = PointStamped()
-        pt.header = wrench.header
-        pt.point.x, pt.point.y, pt.point.z = point.tolist()
-        self.contact_point_pub.publish(pt)
+        self.contact_wrench_pub.publish(self.wrench_msg.serialize(stamp_ns, np.r_[force, 0, 0, 0]))
+        self.contact_point_pub.publish(self.point_msg.serialize(stamp_ns, point))
         if w.spec.gauge_geoms:
-            gauge = WrenchStamped()
-            gauge.header = wrench.header
-            g = w.gauge_force()
-            gauge.wrench.force.x, gauge.wrench.force.y, gauge.wrench.force.z = g.tolist()
-            self.gauge_pub.publish(gauge)
-        for patch, pub in self.patch_pubs.items():
-            pts, forces = w.patch_contacts(patch)
-            pub.publish(point_cloud(stamp, f'patch_{patch}', ('x', 'y', 'z', 'fx', 'fy', 'fz'),
-                                    np.hstack([pts, forces])))
+            self.gauge_pub.publish(self.wrench_msg.serialize(stamp_ns,
+                                                             np.r_[w.gauge_force(), 0, 0, 0]))
+        if self.patch_pubs:
+            stamp = _time(stamp_ns)
+            for patch, pub in self.patch_pubs.items():
+                pts, forces = w.patch_contacts(patch)
+                pub.publish(point_cloud(stamp, f'patch_{patch}',
+                                        ('x', 'y', 'z', 'fx', 'fy', 'fz'),
+                                        np.hstack([pts, forces])))
         if self.probe_pub is not None:
-            probe = PointStamped()
-            probe.header = wrench.header
-            probe.point.x, probe.point.y, probe.point.z = w.probe_position().tolist()
-            self.probe_pub.publish(probe)
+            self.probe_pub.publish(self.point_msg.serialize(stamp_ns, w.probe_position()))
 
     def publish_stop_state(self) -> None:
         latched = self.world.protective_stop.latched
@@ -301,7 +355,7 @@ class ArmDriver(Node):
         rtf = (self.world.time - self._diag_sim) / wall if wall > 0 else 0.0
         cpu_pct = 100.0 * (cpu - self._diag_cpu) / wall if wall > 0 else 0.0
         self._diag_wall, self._diag_sim, self._diag_cpu = now_wall, self.world.time, cpu
-        stamp = to_time(self.world.time)
+        stamp = _time(self.stamp_ns())
         rejected = sum(v for k, v in self.counts.items() if k.startswith(('command_', 'probe_'))
                        and k != 'commands_accepted' and k != 'commands_during_protective_stop')
         loop_level = diag.OK
@@ -310,16 +364,20 @@ class ArmDriver(Node):
         stop = self.world.protective_stop
         statuses = [
             diag.status('arm_driver: loop', loop_level,
-                        f'{self.params["mode"]}, real-time factor {rtf:.3f}',
+                        f'{self.params["mode"]}, real-time factor {rtf:.3f}'
+                        + (f', {self.overruns} overruns' if self.overruns else ''),
                         {'real_time_factor': rtf, 'cpu_percent': cpu_pct,
                          'sim_time_s': self.world.time, 'steps': self.steps,
                          'overruns': self.overruns,
+                         'late_steps': self.counts['late_steps'],
+                         **self._lateness_figures(),
                          'overrun_steps_dropped': self.counts['overrun_steps_dropped'],
                          'lockstep_timeouts': self.counts['lockstep_timeouts']}),
             diag.status('arm_driver: commands', diag.WARN if rejected else diag.OK,
                         f'{rejected} rejected inputs' if rejected else 'ok',
                         {'accepted': self.counts['commands_accepted'],
                          'wrong_length': self.counts['command_wrong_length'],
+                         'malformed': self.counts['command_malformed'],
                          'non_finite': self.counts['command_non_finite'],
                          'during_protective_stop':
                              self.counts['commands_during_protective_stop'],
@@ -331,6 +389,23 @@ class ArmDriver(Node):
                         {'latched': stop.latched, 'count': stop.count}),
         ]
         self.diag_pub.publish(diag.array(stamp, statuses))
+
+
+    def _lateness_figures(self) -> Dict[str, float]:
+        """Percentiles of how late the steps of the last period were ready (ms)."""
+        if not self._lateness:
+            return {}
+        ms = 1e3 * np.asarray(self._lateness)
+        self._lateness = []
+        p50, p99 = np.percentile(ms, [50, 99])
+        return {'lateness_ms_p50': float(p50), 'lateness_ms_p99': float(p99),
+                'lateness_ms_max': float(ms.max())}
+
+
+def _time(stamp_ns: int):
+    from builtin_interfaces.msg import Time
+    sec, nanosec = divmod(stamp_ns, NS)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def _cpu_seconds() -> float:

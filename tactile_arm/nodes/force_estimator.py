@@ -38,6 +38,7 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, WrenchStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Image, JointState, PointCloud2
 from std_msgs.msg import Float64
@@ -51,7 +52,7 @@ from tactile_arm.ros import diagnostics as diag
 from tactile_arm.ros.conversions import from_time, JointIndex, point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.qos import STREAM
+from tactile_arm.ros.qos import SENSOR, STREAM
 from tactile_arm.ros.raw_inputs import CdrError, RawJointStates
 from tactile_arm.skin.node_config import split_names
 
@@ -157,7 +158,7 @@ class TaxelPath:
         self.last_update = -1.0
         self.costs: List[float] = []
         self.image_subs = [
-            node.create_subscription(Image, f'/skin/{p}/taxels', self._on_image(p), STREAM)
+            node.create_subscription(Image, f'/skin/{p}/taxels', self._on_image(p), SENSOR)
             for p in self.patches]
         self.regions_pub = node.create_publisher(PointCloud2, '/contact/regions', STREAM)
         self.label_pubs = {p: node.create_publisher(Image, f'/contact/{p}/regions', STREAM)
@@ -336,7 +337,7 @@ class TacLinkPath:
         self.faults = diag.Counts()
         self.last_fault = ''
         self.subs = [node.create_subscription(Image, f'/taclink/cam{i}/image_raw',
-                                              self._on_image(i), STREAM, raw=True)
+                                              self._on_image(i), SENSOR, raw=True)
                      for i in (0, 1)]
         self.contacts_pub = node.create_publisher(PointCloud2, '/contact/taclink/contacts',
                                                   STREAM)
@@ -456,8 +457,8 @@ SOURCES = {TaxelPath.name: TaxelPath, TacLinkPath.name: TacLinkPath}
 class ForceEstimator(Node):
     """Contact point and force vector from the selected sources."""
 
-    def __init__(self) -> None:
-        super().__init__('force_estimator')
+    def __init__(self, **node_options) -> None:
+        super().__init__('force_estimator', **node_options)
         self.params = declare(self, FORCE_ESTIMATOR_PARAMS, on_change=self.parameters_changed,
                               check=check_values)       # e.g. min peak below the threshold
         self.source_names = sources(self.params)                   # ValueError: refused
@@ -479,15 +480,17 @@ class ForceEstimator(Node):
         self.sources = [SOURCES[name](self) for name in self.source_names]
         if self.raw_joint_states is not None:
             self.joint_state_sub = self.create_subscription(
-                JointState, '/joint_states', self.raw_joint_states_callback, STREAM, raw=True)
+                JointState, '/joint_states', self.raw_joint_states_callback, SENSOR, raw=True)
             self.joint_torque_sub = None
         else:
             self.joint_state_sub = self.create_subscription(
-                JointState, '/joint_states', self.inputs.joint_states_callback, STREAM)
+                JointState, '/joint_states', self.inputs.joint_states_callback, SENSOR)
             self.joint_torque_sub = self.create_subscription(
-                JointState, '/joint_torques', self.inputs.joint_torques_callback, STREAM)
+                JointState, '/joint_torques', self.inputs.joint_torques_callback, SENSOR)
+        # wall periods (the steady clock): diagnostics come also before a first /clock
         self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
-                                            self.diagnostics_callback)
+                                            self.diagnostics_callback,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'force estimator: sources {", ".join(self.source_names)}, '
                                f'model {self.params["model"]}, joints {", ".join(joints)}')
 

@@ -23,15 +23,17 @@ from typing import Any, Dict, List
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
 from tactile_arm.resources import share_dir
 from tactile_arm.ros import diagnostics as diag
+from tactile_arm.ros import raw_outputs
 from tactile_arm.ros.conversions import read_point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.qos import STREAM
+from tactile_arm.ros.qos import SENSOR, STREAM
 from tactile_arm.taclink.camera import CameraIntrinsics, taclink_cameras
 from tactile_arm.taclink.geometry import BarrelGeometry
 from tactile_arm.taclink.node_config import (
@@ -47,8 +49,8 @@ REFUSALS = ('malformed', 'wrong_fields', 'wrong_frame', 'wrong_count', 'non_fini
 class TacLinkCamera(Node):
     """Both TacLink camera images from the driver's skin node positions."""
 
-    def __init__(self) -> None:
-        super().__init__('taclink_camera')
+    def __init__(self, **node_options) -> None:
+        super().__init__('taclink_camera', **node_options)
         self.params = declare(self, TACLINK_CAMERA_PARAMS, on_change=self.parameters_changed)
         self.geometry = BarrelGeometry()
         self.rest_positions = self.geometry.node_rest_positions()
@@ -56,22 +58,29 @@ class TacLinkCamera(Node):
         self.cameras = taclink_cameras(self.geometry, self.intrinsics)
         self.build_renderer()
         self.counts = diag.Counts()
-        self.info_msgs = [camera_info(k, frame) for k, frame in zip(self.intrinsics,
-                                                                    CAMERA_FRAMES)]
+        # serialized once: each frame patches the stamp (ros/raw_outputs.py; a typed Image
+        # publish costs about 100 us more than the bytes)
+        self.info_msgs = [camera_info_template(k, frame) for k, frame in zip(self.intrinsics,
+                                                                             CAMERA_FRAMES)]
+        self.image_msgs = [raw_outputs.ImageTemplate(frame, k.height, k.width, ENCODING,
+                                                     k.width)
+                           for k, frame in zip(self.intrinsics, CAMERA_FRAMES)]
         self.image_pubs = [self.create_publisher(Image, f'/taclink/cam{i}/image_raw', STREAM)
                            for i in range(2)]
         self.info_pubs = [self.create_publisher(CameraInfo, f'/taclink/cam{i}/camera_info',
                                                 STREAM) for i in range(2)]
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.nodes_sub = self.create_subscription(PointCloud2, NODES_TOPIC,
-                                                  self.nodes_callback, STREAM)
+                                                  self.nodes_callback, SENSOR)
         self._period_render_s: List[float] = []
         self._period_restamped: List[int] = []
         self._diag_wall = time.monotonic()
         self._diag_frames = 0
         self._diag_refused = 0
+        # wall periods (the steady clock): diagnostics come also before a first /clock
         self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
-                                            self.diagnostics_callback)
+                                            self.diagnostics_callback,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
         k = self.intrinsics[0]
         self.get_logger().info(
             f'TacLink cameras {k.width}x{k.height} {ENCODING}, f = {k.fx:.1f} px, '
@@ -101,12 +110,10 @@ class TacLinkCamera(Node):
         images = self.renderer.render_nodes(data[:, :3].astype(np.float64))
         self._period_render_s.append(time.perf_counter() - start)
         self._period_restamped.append(sum(r.last_restamped for r in self.renderer.renderers))
-        stamp = msg.header.stamp
+        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         for i, image in enumerate(images):
-            self.image_pubs[i].publish(image_message(stamp, CAMERA_FRAMES[i], image))
-            info = self.info_msgs[i]
-            info.header.stamp = stamp
-            self.info_pubs[i].publish(info)
+            self.image_pubs[i].publish(self.image_msgs[i].serialize(stamp_ns, image.tobytes()))
+            self.info_pubs[i].publish(self.info_msgs[i].serialize(stamp_ns))
         self.counts['frame_pairs'] += 1
 
     def reject(self, key: str, message: str) -> None:
@@ -143,17 +150,12 @@ class TacLinkCamera(Node):
         self.diag_pub.publish(diag.array(self.get_clock().now().to_msg(), [status]))
 
 
-def image_message(stamp, frame_id: str, image: np.ndarray) -> Image:
-    """sensor_msgs/Image (mono8) of a uint8 array; ``data`` as bytes (an ndarray costs ~5 ms)."""
-    msg = Image()
-    msg.header.stamp = stamp
-    msg.header.frame_id = frame_id
-    msg.height, msg.width = image.shape
-    msg.encoding = ENCODING
-    msg.is_bigendian = 0
-    msg.step = image.shape[1]
-    msg.data = image.tobytes()
-    return msg
+def camera_info_template(intrinsics: CameraIntrinsics, frame_id: str
+                         ) -> raw_outputs.StampedTemplate:
+    """The serialized CameraInfo of :func:`camera_info`, the stamp patched per frame."""
+    msg = camera_info(intrinsics, frame_id)
+    return raw_outputs.camera_info(frame_id, msg.height, msg.width, msg.distortion_model,
+                                   msg.d, msg.k, msg.r, msg.p)
 
 
 def camera_info(intrinsics: CameraIntrinsics, frame_id: str) -> CameraInfo:

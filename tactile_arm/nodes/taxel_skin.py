@@ -21,6 +21,7 @@ from typing import Any, Dict, Optional
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Image, PointCloud2
@@ -30,7 +31,7 @@ from tactile_arm.ros import diagnostics as diag
 from tactile_arm.ros.conversions import from_time, read_point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.qos import STREAM
+from tactile_arm.ros.qos import SENSOR, STREAM
 from tactile_arm.skin.node_config import split_names, TAXEL_SKIN_PARAMS, taxel_array_config
 from tactile_arm.skin.surface import CylinderPatch, patch_placements, PatchSkin
 from tactile_arm.skin.taxel import TaxelArray
@@ -43,8 +44,8 @@ JUMP_BACK_S = 1.0      # contacts this far behind the last image: the simulation
 class TaxelSkin(Node):
     """One taxel image per patch from the driver's contact forces."""
 
-    def __init__(self) -> None:
-        super().__init__('taxel_skin')
+    def __init__(self, **node_options) -> None:
+        super().__init__('taxel_skin', **node_options)
         self.params = declare(self, TAXEL_SKIN_PARAMS, on_change=self.parameters_changed)
         self.patch_names = split_names(self.params['patches'])
         import mujoco
@@ -62,11 +63,13 @@ class TaxelSkin(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.contact_subs = [
             self.create_subscription(PointCloud2, f'/sim/skin/{p}/contacts',
-                                     self._keep(p), STREAM, raw=True)
+                                     self._keep(p), SENSOR, raw=True)
             for p in self.patch_names]
         self.timer = self.create_timer(1.0 / self.params['rate_hz'], self.timer_callback)
+        # wall periods (the steady clock): diagnostics come also before a first /clock
         self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
-                                            self.diagnostics_callback)
+                                            self.diagnostics_callback,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
         radii = ', '.join(f'{p} r={1e3 * g.radius_m:.0f} mm' for p, g in self.geometry.items())
         self.get_logger().info(f'taxel skin on {radii}, {self.params["rate_hz"]:g} Hz')
 

@@ -36,7 +36,7 @@ from tactile_arm.ros import diagnostics as diag
 from tactile_arm.ros.conversions import to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, STREAM
+from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, SENSOR
 
 KEY_POLL_S = 0.02
 LOG_STATUS_PERIOD_S = 1.0
@@ -71,8 +71,8 @@ class RawTerminal:
 class Teleop(Node):
     """Scripted profiles or interactive keys -> /teleop/joint_velocity; contact force shown."""
 
-    def __init__(self) -> None:
-        super().__init__('teleop')
+    def __init__(self, **node_options) -> None:
+        super().__init__('teleop', **node_options)
         self.params = declare(self, TELEOP_PARAMS, on_change=self.parameters_changed,
                               check=check_teleop_params)
         p = self.params
@@ -104,7 +104,7 @@ class Teleop(Node):
         self.command_pub = self.create_publisher(Float64MultiArray, '/teleop/joint_velocity',
                                                  for_rate(COMMAND, p['rate_hz']))
         self.wrench_sub = self.create_subscription(
-            WrenchStamped, '/contact/wrench', self.contact_wrench_callback, STREAM)
+            WrenchStamped, '/contact/wrench', self.contact_wrench_callback, SENSOR)
         self.mode_sub = self.create_subscription(
             String, '/admittance_controller/mode', self.controller_mode_callback, LATCHED)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)

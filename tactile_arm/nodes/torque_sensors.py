@@ -15,6 +15,7 @@ from typing import Optional
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -22,7 +23,7 @@ from tactile_arm.ros import diagnostics as diag
 from tactile_arm.ros.conversions import JointIndex
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.qos import for_rate, STREAM
+from tactile_arm.ros.qos import for_rate, SENSOR, STREAM
 from tactile_arm.torque.node_config import calibration_path, sensor_array, TORQUE_SENSORS_PARAMS
 from tactile_arm.torque.vector_reader import VectorReader
 
@@ -32,8 +33,8 @@ WARN_THROTTLE_S = 2.0
 class TorqueSensors(Node):
     """/joint_states effort -> /joint_torques through the sensor models."""
 
-    def __init__(self) -> None:
-        super().__init__('torque_sensors')
+    def __init__(self, **node_options) -> None:
+        super().__init__('torque_sensors', **node_options)
         self.params = declare(self, TORQUE_SENSORS_PARAMS)
         self.calibration_file = calibration_path(self.params)
         self.sensors = sensor_array(self.params, self.calibration_file)   # ValueError: refused
@@ -48,9 +49,11 @@ class TorqueSensors(Node):
                                                 for_rate(STREAM, 1000.0))
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.joint_state_sub = self.create_subscription(
-            JointState, '/joint_states', self.joint_states_callback, STREAM)
+            JointState, '/joint_states', self.joint_states_callback, SENSOR)
+        # wall periods (the steady clock): diagnostics come also before a first /clock
         self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
-                                            self.diagnostics_callback)
+                                            self.diagnostics_callback,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'torque sensors on {", ".join(self.joints)} '
                                f'(calibration {self.calibration_file})')
 

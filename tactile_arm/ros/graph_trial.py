@@ -12,11 +12,13 @@ node and turns what the graph published into the paper's metrics with the batch'
   it answers): the reaction starts where qd_d leaves the operator's pre-contact command;
 - the estimate the controller saw: ``/contact/wrench``; the arm: ``/joint_states``.
 
-The driver runs at ``real_time_factor`` (default 0.25): every node works in sim time, so a
-slower driver gives the five processes on a 2-core machine the headroom the 1 kHz loop needs,
-without changing what is simulated. Messages are kept raw on arrival and decoded after the run,
-so the observer costs the graph little. ``record`` also writes the run as a rosbag2 bag
-(``launch --record``).
+The graph runs at real time (``real_time_factor`` 1.0, the default): the driver stamps with the
+system clock and every node reacts to its inputs. Another factor runs the graph in sim time
+(``use_sim_time:=true``: the driver publishes /clock), slowed down or sped up uniformly, without
+changing what is simulated. Messages are kept raw on arrival and decoded after the run, so the
+observer costs the graph little. ``record`` also writes the run as a rosbag2 bag
+(``launch --record``). Times are the graph's stamps; ``t_start`` is the stamp of the joint
+state when the operator began (sim time from 0 s, or the system clock).
 
 :func:`watch_graph` is the common part (launch, wait for the streams, start the operator by
 setting teleop's ``profile_file``, watch, stop); :func:`run_whole_arm_graph_trial` runs the
@@ -51,7 +53,7 @@ class GraphTrialConfig:
     speed: float = 0.2                 # rad/s: one of PROFILES (the teleop profiles shipped)
     link: str = 'soft'                 # soft TacLink (sensing on) or stiff (the tau-observer)
     strategy: str = 'reactive'
-    real_time_factor: float = 0.25     # of the driver; the other nodes follow its /clock
+    real_time_factor: float = 1.0      # of the driver; other than 1: sim time (/clock)
     sim_duration: float = 3.0          # s of sim time from the operator's first command
     record: Optional[str] = None       # bag directory (launch --record)
     record_compression: str = 'zstd'
@@ -88,6 +90,7 @@ class GraphTrial:
     modes: List[Tuple[float, str]] = field(default_factory=list)   # (sim t, controller mode)
     launch_log: str = ''
     wall_s: float = 0.0
+    t_start: float = 0.0               # stamp of the joint state when the operator began
 
 
 def _stamp_s(raw: bytes) -> float:
@@ -112,12 +115,20 @@ def launch_command(cfg: GraphTrialConfig) -> List[str]:
            f'strategy:={cfg.strategy}']
     if cfg.link == 'stiff':
         cmd += ['sensing:=false', 'contact_source:=observer']
-    cmd += ['--color', 'never', '--set', f'arm_driver.real_time_factor={cfg.real_time_factor}']
+    cmd += _time_arguments(cfg.real_time_factor)
     for item in cfg.extra_sets:
         cmd += ['--set', item]
     if cfg.record:
         cmd += ['--record', cfg.record, '--record-compression', cfg.record_compression]
     return cmd
+
+
+def _time_arguments(real_time_factor: float) -> List[str]:
+    """Real time: system-clock stamps; another factor: sim time (/clock) at that factor."""
+    if real_time_factor == 1.0:
+        return ['--color', 'never']
+    return ['use_sim_time:=true', '--color', 'never',
+            '--set', f'arm_driver.real_time_factor={real_time_factor}']
 
 
 READY_MESSAGES = {'gauge': 50, 'command': 50, 'joints': 100, 'teleop': 50}
@@ -192,10 +203,11 @@ def watch_graph(command: List[str], profile: str, need: Dict[str, int], sim_dura
     from std_msgs.msg import Bool, Float64MultiArray, String
 
     from tactile_arm.cli.env import child_env, ensure_ament_prefix
-    from tactile_arm.ros.qos import COMMAND, LATCHED, STREAM
+    from tactile_arm.ros.qos import COMMAND, LATCHED, SENSOR, STREAM
 
     ensure_ament_prefix()
-    log_path = Path(os.environ.get('TMPDIR', '/tmp')) / f'tactile_arm_graph_trial_{os.getpid()}.log'
+    log_path = (Path(os.environ.get('TMPDIR', '/tmp'))
+                / f'tactile_arm_graph_trial_{os.getpid()}.log')
     log = open(log_path, 'wb')
     proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT,
                             env=child_env(), start_new_session=True, stdin=subprocess.DEVNULL)
@@ -216,7 +228,8 @@ def watch_graph(command: List[str], profile: str, need: Dict[str, int], sim_dura
     node.create_subscription(JointState, '/admittance_controller/commanded_velocity',
                              keep('command'), STREAM, raw=True)
     node.create_subscription(WrenchStamped, '/contact/wrench', keep('wrench'), STREAM, raw=True)
-    node.create_subscription(JointState, '/joint_states', keep('joints'), STREAM, raw=True)
+    # the joint states only for the progress and the arm's velocity: best effort, as the nodes
+    node.create_subscription(JointState, '/joint_states', keep('joints'), SENSOR, raw=True)
     node.create_subscription(Float64MultiArray, '/teleop/joint_velocity', keep('teleop'),
                              COMMAND, raw=True)
     # the controller publishes ~/commanded_velocity, then ~/mode when the step changed it: a
@@ -351,7 +364,7 @@ def run_graph_trial(cfg: GraphTrialConfig = GraphTrialConfig(),
                                                            * st.contact_off_threshold_m))
     return GraphTrial(cfg, s['t'], s['force'], s['commanded'], s['estimated'], s['joint_t'],
                       s['joint_velocity'], metrics, release, _counts(w), s['engaged'],
-                      w.modes, w.launch_log, time.monotonic() - wall0)
+                      w.modes, w.launch_log, time.monotonic() - wall0, w.t_first)
 
 
 # --- the whole-arm collision trial (papers 000 + 001) ------------------------------------------
@@ -370,7 +383,7 @@ class WholeArmGraphConfig:
     speed: float = 0.2                 # rad/s of the driven joint: one of WHOLE_ARM_PROFILES
     strategy: str = 'reactive'
     start_positions: Tuple[float, ...] = ()   # the driver's start pose; (): the model's
-    real_time_factor: float = 0.25
+    real_time_factor: float = 1.0      # other than 1: sim time (/clock)
     sim_duration: float = 1.5          # s of sim time from the operator's first command
     startup_timeout: float = 120.0
     extra_sets: Tuple[str, ...] = ()
@@ -392,7 +405,7 @@ def whole_arm_launch_command(cfg: WholeArmGraphConfig) -> List[str]:
            'teleop:=true', f'profile:={WHOLE_ARM_HOLD_PROFILE}', f'strategy:={cfg.strategy}']
     if cfg.start_positions:
         cmd.append('start_positions:=' + ','.join(repr(float(v)) for v in cfg.start_positions))
-    cmd += ['--color', 'never', '--set', f'arm_driver.real_time_factor={cfg.real_time_factor}']
+    cmd += _time_arguments(cfg.real_time_factor)
     for item in cfg.extra_sets:
         cmd += ['--set', item]
     return cmd
@@ -415,6 +428,7 @@ class WholeArmGraphTrial:
     counts: Dict[str, int]
     launch_log: str
     wall_s: float
+    t_start: float = 0.0               # stamp of the joint state when the operator began
 
 
 def run_whole_arm_graph_trial(cfg: WholeArmGraphConfig = WholeArmGraphConfig(),
@@ -429,6 +443,7 @@ def run_whole_arm_graph_trial(cfg: WholeArmGraphConfig = WholeArmGraphConfig(),
                     need, cfg.sim_duration, cfg.startup_timeout, progress=progress)
     s = _series(w, WHOLE_ARM_DRIVEN_INDEX[cfg.contact_link])
     metrics = collision_metrics(s['t'], s['force'], engaged=s['engaged'])
-    return WholeArmGraphTrial(cfg, s['t'], s['force'], s['commanded'], s['estimated'], s['engaged'], s['joint_t'],
+    return WholeArmGraphTrial(cfg, s['t'], s['force'], s['commanded'], s['estimated'],
+                              s['engaged'], s['joint_t'],
                               s['joint_velocity'], metrics, w.modes, _counts(w), w.launch_log,
-                              time.monotonic() - wall0)
+                              time.monotonic() - wall0, w.t_first)

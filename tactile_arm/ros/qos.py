@@ -10,6 +10,14 @@ from rclpy.qos import (
 # still match a reliable publisher.
 STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+# Subscriptions to high-rate sensor streams inside the control loop (joint states, camera and
+# taxel images, skin nodes and contacts, joint torques): best effort, as ROS's sensor-data QoS.
+# A reliable reader costs its publisher about 50 us of CPU per message (acknowledgements, resent
+# data) and itself as much; a best-effort reader about 1 us; the loop only wants the newest
+# sample. The publishers stay reliable, so a reliable recorder still loses nothing.
+SENSOR = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                    reliability=ReliabilityPolicy.BEST_EFFORT,
+                    durability=DurabilityPolicy.VOLATILE)
 # Commands: reliable, a short queue (a late command is worth less than the next one).
 COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)

@@ -24,6 +24,7 @@ import numpy as np
 from tactile_arm.ros.conversions import JointIndex
 
 _ORIGIN = 4            # fields are aligned relative to the end of the encapsulation header
+_UINT32 = struct.Struct('<I')
 
 
 class CdrError(ValueError):
@@ -163,6 +164,74 @@ def joint_state_fields(buffer) -> JointStateFields:
     velocity = r.float64s()
     effort = r.float64s()
     return JointStateFields(sec, nanosec, frame_id, names, position, velocity, effort)
+
+
+def float64_array_data(buffer) -> np.ndarray:
+    """The ``data`` of a serialized std_msgs/Float64MultiArray (its layout read and skipped;
+    CdrError if it is malformed)."""
+    r = CdrReader(buffer)
+    dims = r.uint32()
+    if 12 * dims > r.size - r.pos:         # each dimension takes at least 12 bytes
+        raise CdrError(f'layout of {dims} dimensions is longer than the message')
+    for _ in range(dims):
+        r.string()                          # label
+        r.uint32()                          # size
+        r.uint32()                          # stride
+    r.uint32()                              # data_offset
+    return r.float64s()
+
+
+class JointStateReader:
+    """:func:`joint_state_fields` for a stream whose frame and names do not change: the
+    layout of the first message (where its arrays start) is kept, and a message whose bytes
+    up to the first array equal the kept ones is read at the kept offsets (the stamp and three
+    array views: about a tenth of a full parse). Any other message is parsed in full, and its
+    layout kept instead."""
+
+    _STAMP = struct.Struct('<iI')
+
+    def __init__(self) -> None:
+        self._prefix = b''            # bytes 12 (after the stamp) .. the position count
+        self._layout = None           # (size, frame_id, names, offsets and counts)
+
+    def read(self, buffer) -> JointStateFields:
+        layout = self._layout
+        if (layout is not None and len(buffer) == layout[0]
+                and buffer[12:layout[1]] == self._prefix and buffer[0:2] == b'\x00\x01'):
+            sec, nanosec = self._STAMP.unpack_from(buffer, 4)
+            counts = layout[5]
+            if nanosec < 1_000_000_000 and all(
+                    _UINT32.unpack_from(buffer, c)[0] == n for c, (_, n) in zip(counts,
+                                                                                layout[4])):
+                arrays = [np.frombuffer(buffer, dtype='<f8', count=n, offset=o) if n
+                          else np.zeros(0) for o, n in layout[4]]
+                return JointStateFields(sec, nanosec, layout[2], layout[3], *arrays)
+        fields = joint_state_fields(buffer)
+        self._keep_layout(buffer, fields)
+        return fields
+
+    def _keep_layout(self, buffer, fields: 'JointStateFields') -> None:
+        if buffer[1] != 1:
+            self._layout = None               # big endian: always the full parse
+            return
+        r = CdrReader(buffer)
+        r.stamp()
+        r.string()
+        r.strings()
+        prefix_end = r.pos                    # the position count starts here (aligned)
+        arrays, counts = [], []
+        for _ in range(3):
+            r._advance(4, 0)
+            counts.append(r.pos)
+            n = r.uint32()
+            if n:
+                start = r._advance(8, 8 * n)
+            else:
+                start = r.pos
+            arrays.append((start, n))
+        self._prefix = bytes(buffer[12:prefix_end])
+        self._layout = (len(buffer), prefix_end, fields.frame_id, list(fields.name),
+                        tuple(arrays), tuple(counts))
 
 
 class RawJointStates:

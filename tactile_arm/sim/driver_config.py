@@ -18,8 +18,17 @@ ARM_DRIVER_PARAMS = (
               min_value=100.0, max_value=5000.0, read_only=True),
     ParamSpec('mode', 'realtime', 'realtime: wall-clock paced; lockstep: a step per command',
               choices=('realtime', 'lockstep'), read_only=True),
-    ParamSpec('real_time_factor', 1.0, 'Target sim seconds per wall second (realtime mode)',
-              min_value=0.01, max_value=10.0),
+    ParamSpec('publish_clock', False,
+              'true: sim time (stamps from 0 s, /clock at control_rate_hz; the other nodes '
+              'with use_sim_time), needed for real_time_factor != 1 and lockstep; false: '
+              'stamps from the system clock, no /clock, like a real robot driver',
+              read_only=True),
+    ParamSpec('real_time_factor', 1.0, 'Target sim seconds per wall second (realtime mode; '
+              'other than 1 needs publish_clock)', min_value=0.01, max_value=10.0),
+    ParamSpec('control_rate_hz', 500.0,
+              "Rate of the driver's interface (the UR5e's RTDE: 500 Hz): /joint_states (and "
+              '/clock) once per this many physics steps; a divisor of physics_rate_hz',
+              min_value=1.0, max_value=5000.0, read_only=True),
     ParamSpec('lockstep_steps_per_command', 2, 'Lockstep: physics steps per command received',
               min_value=1, max_value=100),
     ParamSpec('lockstep_timeout_s', 1.0,
@@ -39,15 +48,14 @@ ARM_DRIVER_PARAMS = (
     ParamSpec('max_servo_torque_scale', 1.0,
               'Protective stop: servo torque limit as a fraction of each joint torque limit',
               min_value=0.01, max_value=1.0),
-    ParamSpec('joint_state_divisor', 1, 'Publish /joint_states every N physics steps',
-              min_value=1, max_value=100),
     ParamSpec('sensor_rate_hz', 500.0,
-              'Rate of the raw skin contacts and of the ground truth',
-              min_value=1.0, max_value=5000.0),
-    ParamSpec('skin_nodes_rate_hz', 100.0, 'Rate of the TacLink skin node positions',
-              min_value=1.0, max_value=1000.0),
-    ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics',
-              min_value=0.1, max_value=10.0),
+              'Rate of the raw skin contacts and of the ground truth; a divisor of '
+              'physics_rate_hz', min_value=1.0, max_value=5000.0, read_only=True),
+    ParamSpec('skin_nodes_rate_hz', 100.0, 'Rate of the TacLink skin node positions (the '
+              "cameras' frame rate); a divisor of physics_rate_hz",
+              min_value=1.0, max_value=1000.0, read_only=True),
+    ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics (wall s)',
+              min_value=0.1, max_value=10.0, read_only=True),
 )
 
 
@@ -68,11 +76,40 @@ def start_positions(values: Mapping[str, Any]) -> Optional[List[float]]:
     return q
 
 
+RATE_PARAMS = ('control_rate_hz', 'sensor_rate_hz', 'skin_nodes_rate_hz')
+
+
+def steps_per(values: Mapping[str, Any], rate_param: str) -> int:
+    """Physics steps per period of ``rate_param`` (ValueError unless it divides the physics
+    rate: a stream at a rate the physics cannot give evenly would jitter)."""
+    physics, rate = float(values['physics_rate_hz']), float(values[rate_param])
+    steps = physics / rate
+    if rate > physics or abs(steps - round(steps)) > 1e-6 * steps:
+        raise ValueError(f'{rate_param}={rate:g} must divide physics_rate_hz={physics:g} '
+                         f'(e.g. {physics / max(1, round(steps)):g})')
+    return int(round(steps))
+
+
 def check_driver_params(values: Mapping[str, Any]) -> Optional[str]:
     try:
         start_positions(values)
+        for name in RATE_PARAMS:
+            steps_per(values, name)
     except ValueError as exc:
         return str(exc)
+    control_every = steps_per(values, 'control_rate_hz')
+    if values['mode'] == 'lockstep' and values['lockstep_steps_per_command'] % control_every:
+        return (f'lockstep_steps_per_command={values["lockstep_steps_per_command"]} must be a '
+                f'multiple of the {control_every} physics steps per joint state '
+                '(physics_rate_hz / control_rate_hz): every command is answered by one')
+    if not values['publish_clock']:
+        if values['mode'] == 'lockstep':
+            return ('mode lockstep needs publish_clock:=true (sim time; the other nodes with '
+                    'use_sim_time, the launch files\' use_sim_time:=true)')
+        if values['real_time_factor'] != 1.0:
+            return (f'real_time_factor={values["real_time_factor"]:g} needs publish_clock:=true '
+                    '(stamps from the system clock run at 1.0; for a slowed-down run use sim '
+                    'time: the launch files\' use_sim_time:=true)')
     return None
 
 

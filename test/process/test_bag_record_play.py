@@ -86,7 +86,8 @@ def stamps_s(items) -> np.ndarray:
 
 
 def test_record_the_driver_then_read_back_independently(procs, tmp_path):
-    procs.start(tactile_arm_cmd() + ['run', 'arm_driver'], name='arm_driver')
+    procs.start(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
+                                     'publish_clock:=true'], name='arm_driver')
     bag = tmp_path / 'driver_bag'
     recorder = start_recorder(procs, bag, '/joint_states', '/clock', '/diagnostics')
     wait_for_log(procs, recorder, ['recording /joint_states', 'recording /clock',
@@ -113,7 +114,7 @@ def test_record_the_driver_then_read_back_independently(procs, tmp_path):
     assert (steps > 0).all(), 'header stamps not strictly increasing'
     assert steps.max() <= 0.050, f'a gap of {steps.max() * 1e3:.1f} ms in /joint_states'
     sim_rate = (len(stamps) - 1) / (stamps[-1] - stamps[0])
-    assert sim_rate == pytest.approx(1000.0, rel=0.02), sim_rate   # 1 kHz in sim time
+    assert sim_rate == pytest.approx(500.0, rel=0.02), sim_rate   # 500 Hz in sim time
     assert len(joint_states) > 1000
     clock = np.array([d.clock.sec + d.clock.nanosec * 1e-9 for *_, d in messages['/clock']])
     assert (np.diff(clock) > 0).all() and np.diff(clock).max() <= 0.050
@@ -121,7 +122,8 @@ def test_record_the_driver_then_read_back_independently(procs, tmp_path):
 
 
 def test_sigkill_loses_at_most_the_last_chunk_and_reindex_repairs(procs, tmp_path):
-    procs.start(tactile_arm_cmd() + ['run', 'arm_driver'], name='arm_driver')
+    procs.start(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
+                                     'publish_clock:=true'], name='arm_driver')
     bag = tmp_path / 'killed'
     recorder = start_recorder(procs, bag, '/joint_states', '/clock', '--flush-period', '0.5')
     wait_for_log(procs, recorder, ['recording /joint_states', 'recording /clock'])

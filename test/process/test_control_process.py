@@ -97,8 +97,12 @@ class Watch:
 
 
 def _collision_graph(procs, strategy, mode='realtime'):
-    driver = _start(procs, 'arm_driver', f'mode:={mode}', 'diagnostics_period_s:=0.5')
-    controller = _start(procs, 'admittance_controller', 'use_sim_time:=true',
+    """Real time: the driver stamps with the system clock and the others react to the stamps;
+    lockstep: sim time (the driver's /clock, use_sim_time)."""
+    sim = mode == 'lockstep'
+    driver = _start(procs, 'arm_driver', f'mode:={mode}', 'diagnostics_period_s:=0.5',
+                    f'publish_clock:={str(sim).lower()}')
+    controller = _start(procs, 'admittance_controller', f'use_sim_time:={str(sim).lower()}',
                         f'strategy:={strategy}', ros_args=GROUND_TRUTH)
     return driver, controller
 
@@ -109,7 +113,7 @@ def test_reactive_reverses_joint_1_on_contact_and_the_gauge_force_returns_to_zer
         w = Watch(probe)
         assert probe.spin_until(lambda: w.mode in ('pass_through', 'hold'), UP), \
             procs.log(controller) + procs.log(driver)
-        teleop = _start(procs, 'teleop', 'use_sim_time:=true', f'profile_file:={PROFILE}')
+        teleop = _start(procs, 'teleop', f'profile_file:={PROFILE}')
         assert probe.spin_until(lambda: w.mode == 'reactive', UP), \
             procs.log(teleop) + procs.log(controller)
         assert probe.spin_until(lambda: w.cmd_min_engaged < -0.01, 20.0), w.cmd
@@ -130,7 +134,7 @@ def test_stop_strategy_halts_on_contact_in_lockstep(procs):
         w = Watch(probe)
         assert probe.spin_until(lambda: w.mode in ('pass_through', 'hold'), UP), \
             procs.log(controller) + procs.log(driver)
-        teleop = _start(procs, 'teleop', 'use_sim_time:=true', f'profile_file:={PROFILE}')
+        teleop = _start(procs, 'teleop', 'use_sim_time:=true', f'profile_file:={PROFILE}')  # lockstep: sim time
         assert probe.spin_until(lambda: w.mode == 'stopped', UP), \
             procs.log(teleop) + procs.log(controller)
         assert probe.spin_until(lambda: abs(w.qd1) < 0.005, 20.0), w.qd1
@@ -147,7 +151,7 @@ def test_stop_strategy_halts_on_contact_in_lockstep(procs):
 
 def test_fail_safe_on_a_silent_estimate_and_nan_never_moves_the_arm(procs):
     driver = _start(procs, 'arm_driver', 'link:=stiff')
-    controller = _start(procs, 'admittance_controller', 'use_sim_time:=true', 'link:=stiff',
+    controller = _start(procs, 'admittance_controller', 'link:=stiff',
                         'diagnostics_period_s:=0.2')
     with GraphProbe() as probe:
         w = Watch(probe)

@@ -4,6 +4,7 @@ import math
 import signal
 import time
 
+import numpy as np
 import pytest
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
@@ -36,7 +37,7 @@ def _diag_values(msgs, name):
 
 
 def test_echo_joint_states_and_clock_then_command_a_motion(procs):
-    driver = _start_driver(procs)
+    driver = _start_driver(procs, 'publish_clock:=true')
     echo = procs.run(tactile_arm_cmd() + ['topic', 'echo', '/joint_states', '--once',
                                           '--timeout', str(UP)], timeout=UP + 20)
     assert echo.returncode == 0, echo.stderr
@@ -156,7 +157,7 @@ def test_bad_parameters_are_refused_with_a_reason(procs):
 def _lockstep_run(procs, steps: int):
     """Lockstep driver + a state-feedback commander in this process; returns the states."""
     driver = _start_driver(procs, 'mode:=lockstep', 'lockstep_steps_per_command:=2',
-                           'lockstep_timeout_s:=5.0')
+                           'lockstep_timeout_s:=5.0', 'publish_clock:=true')
     with GraphProbe() as probe:
         states = []
         pub = probe.publisher(Float64MultiArray, COMMANDS, depth=100)
@@ -166,10 +167,10 @@ def _lockstep_run(procs, steps: int):
             if states and stamp <= states[-1][:2]:
                 return                   # the state announced again while waiting
             states.append(stamp + (tuple(msg.position), tuple(msg.velocity)))
-            if len(states) % 2 == 1:     # one command per 2 steps, a function of the state
-                q1, qd1 = msg.position[0], msg.velocity[0]
-                pub.publish(Float64MultiArray(
-                    data=[0.25 - 0.5 * q1 - 0.01 * qd1, 0.0, 0.0, 0.0, 0.0, 0.0]))
+            # a command per state (2 physics steps each), a function of the state
+            q1, qd1 = msg.position[0], msg.velocity[0]
+            pub.publish(Float64MultiArray(
+                data=[0.25 - 0.5 * q1 - 0.01 * qd1, 0.0, 0.0, 0.0, 0.0, 0.0]))
         probe.node.create_subscription(JointState, '/joint_states', on_state, 100)
         assert probe.spin_until(lambda: len(states) >= steps, 120.0), \
             f'{len(states)} states; ' + procs.log(driver)[-2000:]
@@ -187,7 +188,7 @@ def test_lockstep_runs_are_bit_identical(procs):
 
 
 def test_clock_and_sim_time_advance_in_real_time(procs):
-    driver = _start_driver(procs)
+    driver = _start_driver(procs, 'publish_clock:=true')
     with GraphProbe() as probe:
         clocks = probe.collect(Clock, '/clock')
         assert probe.spin_until(lambda: len(clocks) > 10, UP), procs.log(driver)
@@ -199,3 +200,31 @@ def test_clock_and_sim_time_advance_in_real_time(procs):
     # real-time paced: never faster than the wall clock; slower only when the machine is busy
     # (the bench reports the figure; here only that time advances and is not raced)
     assert 0.2 < rtf < 1.05
+
+
+def test_system_clock_stamps_at_500_hz_and_no_clock_by_default(procs):
+    """A driver like a real robot's: stamps from the system clock, the UR5e's 500 Hz joint
+    states, no /clock; a slowed-down run without sim time is refused with the reason."""
+    driver = _start_driver(procs)
+    with GraphProbe() as probe:
+        states = probe.collect(JointState, '/joint_states')
+        assert probe.spin_until(lambda: len(states) > 10, UP), procs.log(driver)
+        first, t0 = len(states), time.monotonic()
+        probe.spin_for(3.0)
+        stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+                           for m in states[first:]])
+        wall = time.monotonic() - t0
+        assert abs(stamps[-1] - time.time()) < 0.5, stamps[-1] - time.time()
+        steps = np.diff(stamps)
+        assert (steps > 0).all()
+        assert np.median(steps) == pytest.approx(0.002, abs=1e-6)   # 500 Hz stamps
+        assert 0.5 * 500 * wall < len(stamps) <= 1.05 * 500 * wall
+        assert '/clock' not in dict(probe.node.get_topic_names_and_types())
+    slow = procs.run(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
+                                          'real_time_factor:=0.5'], timeout=UP + 20)
+    assert slow.returncode == 2 and 'needs publish_clock:=true' in slow.stderr + slow.stdout
+    lockstep = procs.run(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
+                                              'mode:=lockstep'], timeout=UP + 20)
+    assert lockstep.returncode == 2
+    assert 'mode lockstep needs publish_clock:=true' in lockstep.stderr + lockstep.stdout
+    assert driver.poll() is None

@@ -43,7 +43,7 @@ def _array(msg: Image) -> np.ndarray:
 
 def test_camera_renders_the_driver_skin_with_stamps_and_calibration(procs):
     driver = _start(procs, 'arm_driver')
-    camera = _start(procs, 'taclink_camera', 'use_sim_time:=true')
+    camera = _start(procs, 'taclink_camera')
     with GraphProbe() as probe:
         images = [probe.collect(Image, f'/taclink/cam{i}/image_raw') for i in (0, 1)]
         infos = [probe.collect(CameraInfo, f'/taclink/cam{i}/camera_info') for i in (0, 1)]

@@ -22,10 +22,9 @@ UP = 60.0
 def _start_chain(procs):
     procs.start(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
                                      'max_contact_force_N:=500.0'], name='arm_driver')
-    procs.start(tactile_arm_cmd() + ['run', 'taclink_camera', '--ros-args', '-p',
-                                     'use_sim_time:=true'], name='taclink_camera')
+    procs.start(tactile_arm_cmd() + ['run', 'taclink_camera'], name='taclink_camera')
     return procs.start(tactile_arm_cmd() + [
-        'run', 'force_estimator', '--ros-args', '-p', 'use_sim_time:=true', '-p',
+        'run', 'force_estimator', '--ros-args', '-p',
         'sources:=taclink', '-p', 'model:=ur5e_taclink', '-p', f'joints:={UR_JOINTS}', '-p',
         'diagnostics_period_s:=0.5'], name='force_estimator')
 

@@ -205,14 +205,16 @@ def test_force_estimator_refuses_bad_input(procs):
             frame(torque_age=0.5)
 
         def counted() -> bool:
-            frame(pictures={})                   # advance the clock: diagnostics on sim time
+            frame(pictures={})                   # more stamps while the diagnostics come
             joint = _diag(diags, 'force_estimator: joint inputs')
             taxel = _diag(diags, 'force_estimator: taxel path')
-            return bool(joint and taxel) and int(joint['joint_states_missing_joints']) >= 15 \
-                and int(joint['torques_non_finite']) >= 15 \
+            # (>= 10 of 15: the estimator reads the sensor streams best effort, and the first
+            # messages may be lost while the match forms)
+            return bool(joint and taxel) and int(joint['joint_states_missing_joints']) >= 10 \
+                and int(joint['torques_non_finite']) >= 10 \
                 and int(joint['torques_stale']) >= 10 \
-                and int(taxel['image_wrong_size']) >= 15 \
-                and int(taxel['image_wrong_encoding']) >= 15
+                and int(taxel['image_wrong_size']) >= 10 \
+                and int(taxel['image_wrong_encoding']) >= 10
         assert probe.spin_until(counted, UP), (_diag(diags, 'force_estimator: joint inputs'),
                                                _diag(diags, 'force_estimator: taxel path'))
         assert not wrenches and not points, 'an estimate came from bad input'
