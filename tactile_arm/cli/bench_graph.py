@@ -6,9 +6,10 @@ scripted), lets it run, and measures from outside, over a window of ``--duration
 - CPU of every node process (and of the recorder with ``--record``), from ``/proc``: over the
   window, and over the 0.5 s slices with a contact (an estimate above 0.05 N on
   ``/contact/wrench``): "while pressing";
-- the driver: real-time factor (``/joint_states`` stamps against this process's clock), and its
-  own counts on ``/diagnostics`` over the window: steps, late steps (a control period late, when
-  the driver reports them), overruns and steps dropped;
+- the driver: real-time factor (its sim time on ``/diagnostics`` against this process's
+  clock), and its own counts over the window: steps, late steps (ready more than a control
+  period, 2 ms, after they were due), how late the steps were (p50, p99, max), overruns and
+  steps dropped (more than 50 steps due at once);
 - the rate of every topic: this process subscribes to all of them (serialized, best effort, so
   that it adds as little as it can to the publishers' work) for ``RATES_S`` after the window;
   during the window it subscribes only to what the other figures need (``WINDOW_TOPICS``);
@@ -92,6 +93,7 @@ def register_bench(bsub) -> None:
                    'driver) in one process')
     g.add_argument('--json', default='', help='write the figures to FILE')
     g.set_defaults(bench_main=bench_graph)
+    register_demo_bench(bsub)
 
 
 # --- processes ---------------------------------------------------------------------------------
@@ -457,11 +459,20 @@ def summarise(workload: Workload, seen: Observed, slices, t0: float, t1: float,
     d0 = _last_values(seen.diagnostics, 'arm_driver: loop', t0)
     d1 = _last_values(seen.diagnostics, 'arm_driver: loop', t1 + 1.5)
     steps = _delta(d0, d1, 'steps')
+    periods = [_status_values(m, 'arm_driver: loop') for a, m in seen.diagnostics
+               if t0 <= a <= t1 + 1.5]
+    lateness = {k: [_number(v, f'lateness_ms_{k}') for v in periods
+                    if _number(v, f'lateness_ms_{k}') is not None] for k in ('p50', 'p99', 'max')}
     driver = {'real_time_factor': rtf, 'steps': steps,
               'late_steps': _delta(d0, d1, 'late_steps'),
               'overruns': _delta(d0, d1, 'overruns'),
               'steps_dropped': _delta(d0, d1, 'overrun_steps_dropped'),
-              'cpu_percent_reported': _number(d1, 'cpu_percent')}
+              'cpu_percent_reported': _number(d1, 'cpu_percent'),
+              # the driver's per-period percentiles: the median p50, the worst p99 and max
+              'lateness_ms': {'p50': float(np.median(lateness['p50'])) if lateness['p50']
+                              else None,
+                              'p99': max(lateness['p99']) if lateness['p99'] else None,
+                              'max': max(lateness['max']) if lateness['max'] else None}}
     if steps:
         for key in ('late_steps', 'steps_dropped'):
             if driver[key] is not None:
@@ -526,6 +537,9 @@ def print_figures(runs: List[Dict[str, Any]]) -> None:
     row('driver steps dropped %', [_fmt(r['driver'].get('steps_dropped_percent'), '.3f')
                                    for r in runs])
     row('driver overruns', [_fmt(r['driver']['overruns'], '.0f') for r in runs])
+    for k in ('p50', 'p99', 'max'):
+        row(f'driver step lateness ms {k}',
+            [_fmt((r['driver'].get('lateness_ms') or {}).get(k), '.2f') for r in runs])
     if 'fail_safe_trips' in runs[0]:
         row('fail-safe trips', [_fmt(r['fail_safe_trips'], '.0f') for r in runs])
         row('engagements (contacts reacted to)', [_fmt(r['engagements'], '.0f') for r in runs])
@@ -565,4 +579,89 @@ def bench_graph(args) -> int:
         with open(args.json, 'w') as fh:
             json.dump({'scenario': args.scenario, 'duration_s': args.duration, 'runs': runs},
                       fh, indent=2)
+    return 0
+
+
+# --- the demo, many times, against the batch -------------------------------------------------
+
+def register_demo_bench(bsub) -> None:
+    d = bsub.add_parser('demo', help='the demo trial through the graph at real time, N times '
+                        'per Table I speed, against the batch',
+                        description='Runs `tactile-arm demo`\'s trial (paper 001, Table I: '
+                        'joint 1 toward the gauge at each speed) through the launched graph '
+                        'at real-time factor --real-time-factor, --runs times per speed, and '
+                        'the batch (the same modules in one process) for --seeds seeds; prints '
+                        'reactive time and peak force of both and the fail-safe trips.')
+    d.add_argument('--speeds', type=float, nargs='+', default=[0.1, 0.2, 0.3, 0.4])
+    d.add_argument('--runs', type=int, default=10, help='graph runs per speed')
+    d.add_argument('--seeds', type=int, default=5, help='batch trials per speed')
+    d.add_argument('--real-time-factor', type=float, default=1.0)
+    d.add_argument('--json', default='', help='write the figures to FILE')
+    d.set_defaults(bench_main=bench_demo)
+
+
+def bench_demo(args) -> int:
+    import numpy as np
+    from tactile_arm.experiments.collision import run_trial, TrialConfig
+    from tactile_arm.experiments.sweeps import PAPER_TABLE1
+    from tactile_arm.ros.graph_trial import GraphTrialConfig, PROFILES, run_graph_trial
+    bad = [s for s in args.speeds if s not in PROFILES]
+    if bad or args.runs < 1 or args.seeds < 1:
+        print(f'tactile-arm bench demo: speeds from {sorted(PROFILES)}, --runs and --seeds '
+              '>= 1', file=sys.stderr)
+        return 2
+    rows = []
+    for speed in args.speeds:
+        batch = [run_trial(TrialConfig(speed=speed, seed=s)).metrics for s in range(args.seeds)]
+        graph, trips, failed = [], [], []
+        for k in range(args.runs):
+            try:
+                trial = run_graph_trial(GraphTrialConfig(
+                    speed=speed, real_time_factor=args.real_time_factor, sim_duration=2.0))
+            except RuntimeError as exc:
+                failed.append(str(exc)[:300])
+                continue
+            trips.append(trial.counts.get('fail_safe_trips', 0))
+            graph.append(trial.metrics)
+            m = trial.metrics
+            print(f'  {speed} rad/s run {k + 1}/{args.runs}: reactive '
+                  f'{1e3 * m.reactive_time:.1f} ms, peak {m.peak_impact_force:.3f} N, '
+                  f'fail-safe trips {trips[-1]}', flush=True)
+
+        def stats(ms, attr, scale=1.0):
+            v = np.array([scale * getattr(m, attr) for m in ms if m.collided and m.reacted])
+            return (float(v.mean()), float(v.std()), int(v.size)) if v.size else (None, None, 0)
+        row = {'speed': speed, 'runs': args.runs, 'failed_runs': failed,
+               'fail_safe_trips': int(sum(trips)),
+               'runs_with_trips': int(sum(1 for t in trips if t)),
+               'graph_reactive_ms': stats(graph, 'reactive_time', 1e3),
+               'graph_peak_N': stats(graph, 'peak_impact_force'),
+               'batch_reactive_ms': stats(batch, 'reactive_time', 1e3),
+               'batch_peak_N': stats(batch, 'peak_impact_force'),
+               'paper_reactive_ms': PAPER_TABLE1[speed][0][0],
+               'paper_peak_N': PAPER_TABLE1[speed][2][0]}
+        g, b = row['graph_reactive_ms'][0], row['batch_reactive_ms'][0]
+        gp, bp = row['graph_peak_N'][0], row['batch_peak_N'][0]
+        row['reactive_difference_ms'] = None if g is None or b is None else g - b
+        row['peak_difference_percent'] = (None if gp is None or bp is None
+                                          else 100.0 * (gp - bp) / bp)
+        rows.append(row)
+    print(f'\n{"speed":>6s} {"runs":>5s} {"trips":>6s} {"graph reactive ms":>19s} '
+          f'{"batch":>12s} {"diff":>7s} {"graph peak N":>14s} {"batch":>13s} {"diff %":>7s}')
+    for r in rows:
+        gr, br, gp, bp = (r['graph_reactive_ms'], r['batch_reactive_ms'], r['graph_peak_N'],
+                          r['batch_peak_N'])
+
+        def ms(s):
+            return f'{s[0]:6.1f} +- {s[1]:4.1f}' if s[0] is not None else 'n/a'
+
+        def n(s):
+            return f'{s[0]:5.3f} +- {s[1]:5.3f}' if s[0] is not None else 'n/a'
+        print(f'{r["speed"]:6.1f} {r["runs"] - len(r["failed_runs"]):5d} '
+              f'{r["fail_safe_trips"]:6d} {ms(gr):>19s} {ms(br):>12s} '
+              f'{_fmt(r["reactive_difference_ms"], "+.1f"):>7s} {n(gp):>14s} {n(bp):>13s} '
+              f'{_fmt(r["peak_difference_percent"], "+.1f"):>7s}')
+    if args.json:
+        with open(args.json, 'w') as fh:
+            json.dump({'real_time_factor': args.real_time_factor, 'rows': rows}, fh, indent=2)
     return 0

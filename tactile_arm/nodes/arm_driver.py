@@ -41,6 +41,7 @@ from tactile_arm.ros import raw_inputs, raw_outputs
 from tactile_arm.ros.conversions import point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
+from tactile_arm.ros.polled import PolledSubscription
 from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, STREAM
 from tactile_arm.sim.driver_config import (
     ARM_DRIVER_PARAMS, check_driver_params, start_positions, steps_per, world_config)
@@ -49,6 +50,7 @@ from tactile_arm.sim.world import ArmWorld
 
 COMMAND_TOPIC = '/joint_velocity_controller/commands'
 MAX_CATCH_UP_STEPS = 50       # realtime: more steps due than this in one tick is an overrun
+MAX_COMMANDS_PER_TICK = 100   # realtime: commands read at one tick (the history's depth)
 NS = 1_000_000_000
 WARN_THROTTLE_S = 1.0
 
@@ -103,6 +105,7 @@ class ArmDriver(Node):
         self.joint_state_msg = raw_outputs.JointStateTemplate(self.joint_names)
         self.wrench_msg = raw_outputs.StampedDoublesTemplate('world', 6)
         self.point_msg = raw_outputs.StampedDoublesTemplate('world', 3)
+        self._wrench_values = np.zeros(6)
         self.gauge_pub = self.create_publisher(WrenchStamped, '/ground_truth/gauge_wrench',
                                                sensor_qos)
         self.contact_wrench_pub = self.create_publisher(
@@ -118,8 +121,15 @@ class ArmDriver(Node):
         self.stop_pub = self.create_publisher(Bool, '~/protective_stop', LATCHED)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
 
-        self.command_sub = self.create_subscription(
-            Float64MultiArray, COMMAND_TOPIC, self.command_callback, COMMAND, raw=True)
+        self.lockstep = self.params['mode'] == 'lockstep'
+        if self.lockstep:       # a command advances the world: a callback for each
+            self.command_sub = self.create_subscription(
+                Float64MultiArray, COMMAND_TOPIC, self.command_callback, COMMAND, raw=True)
+            self.command_poll = None
+        else:                   # read at each tick of the loop (read, update, write)
+            self.command_sub = None
+            self.command_poll = PolledSubscription(self, Float64MultiArray, COMMAND_TOPIC,
+                                                   COMMAND, 'commands')
         if spec.probe_joints:
             self.probe_sub = self.create_subscription(
                 PointStamped, '/probe/target', self.probe_target_callback, COMMAND)
@@ -128,7 +138,6 @@ class ArmDriver(Node):
         self.reset_world_srv = self.create_service(
             Trigger, '~/reset_world', self.reset_world_callback)
 
-        self.lockstep = self.params['mode'] == 'lockstep'
         self._stop_reported: Optional[bool] = None
         self._epoch_ns = 0
         self._reanchor()
@@ -252,6 +261,8 @@ class ArmDriver(Node):
 
     @_while_running
     def realtime_callback(self) -> None:
+        for buffer in self.command_poll.take(MAX_COMMANDS_PER_TICK):
+            self.command_callback(buffer)           # in order: the newest is applied last
         rtf = self.params['real_time_factor']
         due_time = self._sim_anchor + (time.monotonic() - self._wall_anchor) * rtf
         due = int((due_time - self.world.time) / self.dt + 1e-9)
@@ -279,9 +290,9 @@ class ArmDriver(Node):
     def advance(self, steps: int) -> None:
         paced = not self.lockstep
         rtf = self.params['real_time_factor']
+        if not self.context.ok():       # shutting down (Ctrl-C / SIGTERM) mid-callback
+            return
         for _ in range(steps):
-            if not self.context.ok():   # shutting down (Ctrl-C / SIGTERM) mid-callback
-                return
             self.world.step()
             self.steps += 1
             self.publish_state()
@@ -325,11 +336,13 @@ class ArmDriver(Node):
     def publish_sensors(self, stamp_ns: int) -> None:
         w = self.world
         force, point = w.contact_summary()
-        self.contact_wrench_pub.publish(self.wrench_msg.serialize(stamp_ns, np.r_[force, 0, 0, 0]))
+        wrench = self._wrench_values             # force, then a zero torque
+        wrench[:3] = force
+        self.contact_wrench_pub.publish(self.wrench_msg.serialize(stamp_ns, wrench))
         self.contact_point_pub.publish(self.point_msg.serialize(stamp_ns, point))
         if w.spec.gauge_geoms:
-            self.gauge_pub.publish(self.wrench_msg.serialize(stamp_ns,
-                                                             np.r_[w.gauge_force(), 0, 0, 0]))
+            wrench[:3] = w.gauge_force()
+            self.gauge_pub.publish(self.wrench_msg.serialize(stamp_ns, wrench))
         if self.patch_pubs:
             stamp = _time(stamp_ns)
             for patch, pub in self.patch_pubs.items():
@@ -390,7 +403,6 @@ class ArmDriver(Node):
         ]
         self.diag_pub.publish(diag.array(stamp, statuses))
 
-
     def _lateness_figures(self) -> Dict[str, float]:
         """Percentiles of how late the steps of the last period were ready (ms)."""
         if not self._lateness:
@@ -400,6 +412,11 @@ class ArmDriver(Node):
         p50, p99 = np.percentile(ms, [50, 99])
         return {'lateness_ms_p50': float(p50), 'lateness_ms_p99': float(p99),
                 'lateness_ms_max': float(ms.max())}
+
+    def destroy_node(self) -> None:
+        if self.command_poll is not None:
+            self.command_poll.destroy()
+        super().destroy_node()
 
 
 def _time(stamp_ns: int):

@@ -52,6 +52,7 @@ from tactile_arm.ros import diagnostics as diag
 from tactile_arm.ros.conversions import from_time, JointIndex, point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
+from tactile_arm.ros.polled import PolledSubscription, take_waiting
 from tactile_arm.ros.qos import SENSOR, STREAM
 from tactile_arm.ros.raw_inputs import CdrError, RawJointStates
 from tactile_arm.skin.node_config import split_names
@@ -436,21 +437,6 @@ class TacLinkPath:
         return [diag.status('force_estimator: taclink', level, message, values)]
 
 
-def take_waiting(subscription, limit: int) -> List[Any]:
-    """Take up to ``limit`` messages already waiting on ``subscription`` (as its callback
-    would get them), outside the executor: the executor finds nothing left for their
-    events and skips them."""
-    taken = []
-    while len(taken) < limit:
-        with subscription.handle:
-            result = subscription.handle.take_message(subscription.msg_type,
-                                                      subscription.raw)
-        if result is None:
-            break
-        taken.append(result[0])
-    return taken
-
-
 SOURCES = {TaxelPath.name: TaxelPath, TacLinkPath.name: TacLinkPath}
 
 
@@ -479,8 +465,10 @@ class ForceEstimator(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.sources = [SOURCES[name](self) for name in self.source_names]
         if self.raw_joint_states is not None:
-            self.joint_state_sub = self.create_subscription(
-                JointState, '/joint_states', self.raw_joint_states_callback, SENSOR, raw=True)
+            # read when an image pair comes (no callback for each of the 500 Hz states)
+            self.joint_state_poll = PolledSubscription(self, JointState, '/joint_states',
+                                                       SENSOR, 'joint_states')
+            self.joint_state_sub = None
             self.joint_torque_sub = None
         else:
             self.joint_state_sub = self.create_subscription(
@@ -504,8 +492,17 @@ class ForceEstimator(Node):
         except CdrError as exc:
             self.reject('joint_states_malformed', f'joint state refused: {exc}')
 
+    def destroy_node(self) -> None:
+        if self.joint_state_sub is None and self.raw_joint_states is not None:
+            self.joint_state_poll.destroy()
+        super().destroy_node()
+
     def take_waiting_joint_states(self) -> None:
         """Take the joint states already waiting (before an estimate at an image's stamp)."""
+        if self.joint_state_sub is None:
+            for buffer in self.joint_state_poll.take(4 * HISTORY):
+                self.raw_joint_states_callback(buffer)
+            return
         callback = self.joint_state_sub.callback
         for msg in take_waiting(self.joint_state_sub, 4 * HISTORY):
             callback(msg)

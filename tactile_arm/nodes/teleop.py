@@ -26,6 +26,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
@@ -36,6 +37,7 @@ from tactile_arm.ros import diagnostics as diag
 from tactile_arm.ros.conversions import to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
+from tactile_arm.ros.polled import PolledSubscription
 from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, SENSOR
 
 KEY_POLL_S = 0.02
@@ -103,8 +105,9 @@ class Teleop(Node):
 
         self.command_pub = self.create_publisher(Float64MultiArray, '/teleop/joint_velocity',
                                                  for_rate(COMMAND, p['rate_hz']))
-        self.wrench_sub = self.create_subscription(
-            WrenchStamped, '/contact/wrench', self.contact_wrench_callback, SENSOR)
+        # the contact force for the status line, read when it is shown (not 100 times a s)
+        self.wrench_poll = PolledSubscription(self, WrenchStamped, '/contact/wrench', SENSOR,
+                                              'contact_wrench')
         self.mode_sub = self.create_subscription(
             String, '/admittance_controller/mode', self.controller_mode_callback, LATCHED)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -146,9 +149,12 @@ class Teleop(Node):
                     clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     # --- inputs ------------------------------------------------------------------------------
-    def contact_wrench_callback(self, msg: WrenchStamped) -> None:
-        f = msg.wrench.force
-        self._force = np.array([f.x, f.y, f.z])
+    def read_contact_wrench(self) -> None:
+        """The newest /contact/wrench that arrived since the last look."""
+        waiting = self.wrench_poll.take()
+        if waiting:
+            f = deserialize_message(waiting[-1], WrenchStamped).wrench.force
+            self._force = np.array([f.x, f.y, f.z])
 
     def controller_mode_callback(self, msg: String) -> None:
         self._controller_mode = msg.data
@@ -210,6 +216,7 @@ class Teleop(Node):
                                                       values)]))
 
     def show_status(self) -> None:
+        self.read_contact_wrench()
         label = (f'jog j{self.keys.joint + 1} at {self.keys.speed:.2f} rad/s'
                  if self.keys is not None else '')
         line = status_line(self._t, self._qd_c, self._force, self._controller_mode, label)
@@ -220,6 +227,7 @@ class Teleop(Node):
             self.get_logger().info(line, throttle_duration_sec=LOG_STATUS_PERIOD_S)
 
     def destroy_node(self) -> None:
+        self.wrench_poll.destroy()
         if self.terminal is not None:
             self.terminal.restore()
             if self.tty_out:

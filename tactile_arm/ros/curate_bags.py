@@ -29,6 +29,7 @@ import time
 from typing import Dict, List, Optional
 
 LEFT_OUT = r'^/(rosout|parameter_events)$|^/sim/'
+CURATE_RTF = 0.5           # the graph in sim time at this factor while a bag is recorded
 BEFORE_ONSET_S = 0.2
 AFTER_ONSET_S = 0.8
 # probe_trace: (sim s from the start, target x, y, z in world m) as the whole-arm process test
@@ -52,8 +53,10 @@ def curate_collision(out: Path, link: str, work: Path) -> Dict[str, object]:
     from tactile_arm.ros.graph_trial import GraphTrialConfig, run_graph_trial
     raw = work / f'{link}_raw'
     sets = ('taclink_camera.noise_sigma=0.0',) if link == 'soft' else ()
+    # sim time at half speed (regression data: the same run whatever else the machine does)
     trial = run_graph_trial(GraphTrialConfig(speed=0.2, link=link, record=str(raw),
-                                             sim_duration=2.0, extra_sets=sets))
+                                             sim_duration=2.0, extra_sets=sets,
+                                             real_time_factor=CURATE_RTF))
     m = trial.metrics
     if not (m.collided and m.reacted):
         raise RuntimeError(f'{link}: the trial did not collide and react: {m.reason}')
@@ -72,7 +75,7 @@ def curate_collision(out: Path, link: str, work: Path) -> Dict[str, object]:
             'fail_safe_trips': trial.counts.get('fail_safe_trips', 0)}
 
 
-def curate_probe_trace(out: Path, work: Path, rtf: float = 0.5) -> Dict[str, object]:
+def curate_probe_trace(out: Path, work: Path, rtf: float = CURATE_RTF) -> Dict[str, object]:
     import rclpy
     from geometry_msgs.msg import PointStamped
     from rclpy.executors import SingleThreadedExecutor
@@ -83,7 +86,8 @@ def curate_probe_trace(out: Path, work: Path, rtf: float = 0.5) -> Dict[str, obj
     ensure_ament_prefix()
     raw = work / 'probe_raw'
     cmd = [sys.executable, '-m', 'tactile_arm.cli.main', 'launch', 'whole_arm_4dof',
-           '--color', 'never', '--set', f'arm_driver.real_time_factor={rtf}', '--record',
+           'use_sim_time:=true', '--color', 'never', '--set',
+           f'arm_driver.real_time_factor={rtf}', '--record',
            str(raw), '--record-compression', 'zstd']
     log = open(work / 'probe_launch.log', 'wb')
     proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=child_env(),

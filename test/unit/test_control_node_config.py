@@ -108,9 +108,15 @@ def test_launch_starts_the_teleop_only_when_asked():
     by_name = {n.name: n for n in nodes}
     assert list(by_name) == ['arm_driver', 'admittance_controller', 'teleop']
     ctl = by_name['admittance_controller']
-    assert ('use_sim_time', 'true') in ctl.params
+    # real time by default: system-clock stamps, no /clock, nobody in sim time
+    assert ('use_sim_time', 'false') in ctl.params
+    assert ('publish_clock', 'false') in by_name['arm_driver'].params
     assert '/contact/wrench:=/ground_truth/contact_wrench' in ctl.ros_args
-    assert ('use_sim_time', 'true') in by_name['teleop'].params
+    assert ('use_sim_time', 'false') in by_name['teleop'].params
+    slowed = {n.name: n for n in parse_launch(path, {'teleop': 'true', 'use_sim_time': 'true'})}
+    assert ('publish_clock', 'true') in slowed['arm_driver'].params
+    assert all(('use_sim_time', 'true') in n.params for k, n in slowed.items()
+               if k != 'arm_driver')
     with pytest.raises(LaunchError, match='not true/false'):
         parse_launch(path, {'teleop': 'maybe'})
 
@@ -130,4 +136,4 @@ def test_whole_arm_collision_launch_wires_the_taxel_path_into_the_controller():
                for f in nodes['admittance_controller'].params_files)
     for name, node in nodes.items():
         if name != 'arm_driver':
-            assert ('use_sim_time', 'true') in node.params, name
+            assert ('use_sim_time', 'false') in node.params, name
