@@ -18,6 +18,7 @@ arm_driver:
     protective_stop: true
     max_contact_force_N: 100.0      # [0.1, 1000]
     max_servo_torque_scale: 1.0     # [0.01, 1] of each joint's torque limit
-    sensor_rate_hz: 500.0           # [1, 5000] patch contacts, ground truth (divides physics)
+    sensor_rate_hz: 500.0           # [1, 5000] patch contacts, force gauge (divides physics)
+    ground_truth_rate_hz: 100.0     # [1, 5000] true contact wrench/point, probe: the estimate's
     skin_nodes_rate_hz: 100.0       # [1, 1000] TacLink node positions = camera frame rate
     diagnostics_period_s: 1.0       # [0.1, 10]

@@ -592,7 +592,12 @@ def register_demo_bench(bsub) -> None:
                         'at real-time factor --real-time-factor, --runs times per speed, and '
                         'the batch (the same modules in one process) for --seeds seeds; prints '
                         'reactive time and peak force of both and the fail-safe trips.')
-    d.add_argument('--speeds', type=float, nargs='+', default=[0.1, 0.2, 0.3, 0.4])
+    d.add_argument('--scenario', choices=('ur5e_taclink', 'whole_arm_collision'),
+                   default='ur5e_taclink',
+                   help='whole_arm_collision: the upper arm into the post at 0.2 rad/s '
+                   '(the whole-arm experiment\'s condition)')
+    d.add_argument('--speeds', type=float, nargs='+', default=None,
+                   help='rad/s (ur5e_taclink: 0.1 0.2 0.3 0.4)')
     d.add_argument('--runs', type=int, default=10, help='graph runs per speed')
     d.add_argument('--seeds', type=int, default=5, help='batch trials per speed')
     d.add_argument('--real-time-factor', type=float, default=1.0)
@@ -600,28 +605,55 @@ def register_demo_bench(bsub) -> None:
     d.set_defaults(bench_main=bench_demo)
 
 
+def _demo_trials(scenario: str, speed: float, seeds: int, rtf: float):
+    """(batch metrics of ``seeds`` seeds, a function running one graph trial)."""
+    if scenario == 'ur5e_taclink':
+        from tactile_arm.experiments.collision import run_trial, TrialConfig
+        from tactile_arm.ros.graph_trial import GraphTrialConfig, run_graph_trial
+        batch = [run_trial(TrialConfig(speed=speed, seed=s)).metrics for s in range(seeds)]
+        return batch, lambda: run_graph_trial(GraphTrialConfig(
+            speed=speed, real_time_factor=rtf, sim_duration=2.0))
+    from tactile_arm.experiments.whole_arm_collision import (
+        run_whole_arm_trial, trial_start_positions, WholeArmTrialConfig)
+    from tactile_arm.ros.graph_trial import run_whole_arm_graph_trial, WholeArmGraphConfig
+    base = WholeArmTrialConfig(contact_link='upper_arm', speed=speed, strategy='reactive')
+    batch = [run_whole_arm_trial(WholeArmTrialConfig(contact_link='upper_arm', speed=speed,
+                                                     strategy='reactive', seed=s)).metrics
+             for s in range(seeds)]
+    q0 = tuple(float(v) for v in trial_start_positions(base))
+    return batch, lambda: run_whole_arm_graph_trial(WholeArmGraphConfig(
+        contact_link='upper_arm', speed=speed, start_positions=q0, real_time_factor=rtf,
+        sim_duration=0.8))
+
+
 def bench_demo(args) -> int:
     import numpy as np
-    from tactile_arm.experiments.collision import run_trial, TrialConfig
     from tactile_arm.experiments.sweeps import PAPER_TABLE1
-    from tactile_arm.ros.graph_trial import GraphTrialConfig, PROFILES, run_graph_trial
-    bad = [s for s in args.speeds if s not in PROFILES]
+    from tactile_arm.ros.graph_trial import PROFILES, WHOLE_ARM_PROFILES
+    known = (sorted(PROFILES) if args.scenario == 'ur5e_taclink'
+             else sorted(s for _, s in WHOLE_ARM_PROFILES))
+    speeds = args.speeds or known
+    bad = [s for s in speeds if s not in known]
     if bad or args.runs < 1 or args.seeds < 1:
-        print(f'tactile-arm bench demo: speeds from {sorted(PROFILES)}, --runs and --seeds '
-              '>= 1', file=sys.stderr)
+        print(f'tactile-arm bench demo: speeds from {known}, --runs and --seeds >= 1',
+              file=sys.stderr)
         return 2
     rows = []
-    for speed in args.speeds:
-        batch = [run_trial(TrialConfig(speed=speed, seed=s)).metrics for s in range(args.seeds)]
+    for speed in speeds:
+        batch, graph_trial = _demo_trials(args.scenario, speed, args.seeds,
+                                          args.real_time_factor)
         graph, trips, failed = [], [], []
         for k in range(args.runs):
             try:
-                trial = run_graph_trial(GraphTrialConfig(
-                    speed=speed, real_time_factor=args.real_time_factor, sim_duration=2.0))
+                trial = graph_trial()
             except RuntimeError as exc:
                 failed.append(str(exc)[:300])
                 continue
-            trips.append(trial.counts.get('fail_safe_trips', 0))
+            # trips during the trial (the controller's modes by stamp; a trip while the
+            # launcher stops the graph, the estimator before the controller, is not one)
+            end = trial.t_start + trial.config.sim_duration
+            trips.append(sum(1 for t, mode in trial.modes
+                             if mode == 'fail_safe' and trial.t_start <= t <= end))
             graph.append(trial.metrics)
             m = trial.metrics
             print(f'  {speed} rad/s run {k + 1}/{args.runs}: reactive '
@@ -638,8 +670,10 @@ def bench_demo(args) -> int:
                'graph_peak_N': stats(graph, 'peak_impact_force'),
                'batch_reactive_ms': stats(batch, 'reactive_time', 1e3),
                'batch_peak_N': stats(batch, 'peak_impact_force'),
-               'paper_reactive_ms': PAPER_TABLE1[speed][0][0],
-               'paper_peak_N': PAPER_TABLE1[speed][2][0]}
+               'paper_reactive_ms': (PAPER_TABLE1[speed][0][0]
+                                     if args.scenario == 'ur5e_taclink' else None),
+               'paper_peak_N': (PAPER_TABLE1[speed][2][0]
+                                if args.scenario == 'ur5e_taclink' else None)}
         g, b = row['graph_reactive_ms'][0], row['batch_reactive_ms'][0]
         gp, bp = row['graph_peak_N'][0], row['batch_peak_N'][0]
         row['reactive_difference_ms'] = None if g is None or b is None else g - b
@@ -663,5 +697,6 @@ def bench_demo(args) -> int:
               f'{_fmt(r["peak_difference_percent"], "+.1f"):>7s}')
     if args.json:
         with open(args.json, 'w') as fh:
-            json.dump({'real_time_factor': args.real_time_factor, 'rows': rows}, fh, indent=2)
+            json.dump({'scenario': args.scenario, 'real_time_factor': args.real_time_factor,
+                       'rows': rows}, fh, indent=2)
     return 0

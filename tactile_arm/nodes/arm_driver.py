@@ -92,6 +92,7 @@ class ArmDriver(Node):
         self.dt = 1.0 / rate
         self.control_every = steps_per(self.params, 'control_rate_hz')
         self.sensor_every = steps_per(self.params, 'sensor_rate_hz')
+        self.truth_every = steps_per(self.params, 'ground_truth_rate_hz')
         self.nodes_every = steps_per(self.params, 'skin_nodes_rate_hz')
         self.control_period = self.control_every * self.dt        # sim s
         self.steps = 0
@@ -99,6 +100,7 @@ class ArmDriver(Node):
 
         control_qos = for_rate(STREAM, rate / self.control_every)
         sensor_qos = for_rate(STREAM, rate / self.sensor_every)
+        truth_qos = for_rate(STREAM, rate / self.truth_every)
         self.clock_pub = (self.create_publisher(Clock, '/clock', control_qos)
                           if self.sim_clock else None)
         self.joint_state_pub = self.create_publisher(JointState, '/joint_states', control_qos)
@@ -109,15 +111,15 @@ class ArmDriver(Node):
         self.gauge_pub = self.create_publisher(WrenchStamped, '/ground_truth/gauge_wrench',
                                                sensor_qos)
         self.contact_wrench_pub = self.create_publisher(
-            WrenchStamped, '/ground_truth/contact_wrench', sensor_qos)
+            WrenchStamped, '/ground_truth/contact_wrench', truth_qos)
         self.contact_point_pub = self.create_publisher(
-            PointStamped, '/ground_truth/contact_point', sensor_qos)
+            PointStamped, '/ground_truth/contact_point', truth_qos)
         self.patch_pubs = {p: self.create_publisher(PointCloud2, f'/sim/skin/{p}/contacts',
                                                     sensor_qos) for p in spec.patches}
         self.nodes_pub = (self.create_publisher(PointCloud2, '/sim/taclink/nodes', STREAM)
                           if len(self.world.skin_body_ids) else None)
         self.probe_pub = (self.create_publisher(PointStamped, '/ground_truth/probe_position',
-                                                sensor_qos) if spec.probe_joints else None)
+                                                truth_qos) if spec.probe_joints else None)
         self.stop_pub = self.create_publisher(Bool, '~/protective_stop', LATCHED)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
 
@@ -314,8 +316,9 @@ class ArmDriver(Node):
         steps = self.steps
         control = steps % self.control_every == 0
         sensors = steps % self.sensor_every == 0
+        truth = steps % self.truth_every == 0
         nodes = self.nodes_pub is not None and steps % self.nodes_every == 0
-        if not (control or sensors or nodes):
+        if not (control or sensors or truth or nodes):
             return
         stamp_ns = self.stamp_ns()
         if control:
@@ -327,6 +330,8 @@ class ArmDriver(Node):
                 stamp_ns, w.joint_positions(), w.joint_velocities(), w.joint_loads()))
         if sensors:
             self.publish_sensors(stamp_ns)
+        if truth:
+            self.publish_ground_truth(stamp_ns)
         if nodes:
             positions = w.skin_node_positions()
             self.nodes_pub.publish(point_cloud(
@@ -334,12 +339,9 @@ class ArmDriver(Node):
                 np.hstack([positions, positions - w.skin_rest])))
 
     def publish_sensors(self, stamp_ns: int) -> None:
+        """The force gauge and the skin patches' raw contacts (``sensor_rate_hz``)."""
         w = self.world
-        force, point = w.contact_summary()
         wrench = self._wrench_values             # force, then a zero torque
-        wrench[:3] = force
-        self.contact_wrench_pub.publish(self.wrench_msg.serialize(stamp_ns, wrench))
-        self.contact_point_pub.publish(self.point_msg.serialize(stamp_ns, point))
         if w.spec.gauge_geoms:
             wrench[:3] = w.gauge_force()
             self.gauge_pub.publish(self.wrench_msg.serialize(stamp_ns, wrench))
@@ -350,6 +352,15 @@ class ArmDriver(Node):
                 pub.publish(point_cloud(stamp, f'patch_{patch}',
                                         ('x', 'y', 'z', 'fx', 'fy', 'fz'),
                                         np.hstack([pts, forces])))
+
+    def publish_ground_truth(self, stamp_ns: int) -> None:
+        """The true contact wrench and point on the arm, the probe (``ground_truth_rate_hz``)."""
+        w = self.world
+        force, point = w.contact_summary()
+        wrench = self._wrench_values
+        wrench[:3] = force
+        self.contact_wrench_pub.publish(self.wrench_msg.serialize(stamp_ns, wrench))
+        self.contact_point_pub.publish(self.point_msg.serialize(stamp_ns, point))
         if self.probe_pub is not None:
             self.probe_pub.publish(self.point_msg.serialize(stamp_ns, w.probe_position()))
 

@@ -54,7 +54,7 @@ from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import PolledSubscription, take_waiting
 from tactile_arm.ros.qos import SENSOR, STREAM
-from tactile_arm.ros.raw_inputs import CdrError, RawJointStates
+from tactile_arm.ros.raw_inputs import CdrError, JointStateReader, RawJointStates, seconds
 from tactile_arm.skin.node_config import split_names
 
 WARN_THROTTLE_S = 2.0
@@ -81,6 +81,8 @@ class JointInputs:
         self.torques: Deque[Tuple[float, np.ndarray]] = deque(maxlen=HISTORY)   # t, tau
         self.accel = AccelerationEstimator(len(joints), acceleration_config(node.params))
         self._index = JointIndex(self.joints)
+        self._state_reader = JointStateReader()        # serialized: read without rclpy
+        self._torque_reader = JointStateReader()
 
     @staticmethod
     def nearest(history, t: float):
@@ -97,7 +99,12 @@ class JointInputs:
         """Positions of our joints in a message's name list (None if one is missing)."""
         return self._index(names)
 
-    def joint_states_callback(self, msg: JointState) -> None:
+    def joint_states_callback(self, buffer: bytes) -> None:
+        try:
+            msg = self._state_reader.read(buffer)
+        except CdrError as exc:
+            self.node.reject('joint_states_malformed', f'joint state refused: {exc}')
+            return
         index = self.index_of(msg.name)
         if index is None:
             self.node.reject('joint_states_missing_joints',
@@ -107,19 +114,24 @@ class JointInputs:
             self.node.reject('joint_states_malformed',
                              'joint states without one position and velocity per name refused')
             return
-        q = np.asarray(msg.position, dtype=float)[index]
-        qd = np.asarray(msg.velocity, dtype=float)[index]
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+        q = msg.position[index]
+        qd = msg.velocity[index]
+        if not (np.isfinite(q).all() and np.isfinite(qd).all()):
             self.node.reject('joint_states_non_finite', 'joint states with NaN or Inf refused')
             return
-        t = from_time(msg.header.stamp)
+        t = seconds(msg.sec, msg.nanosec)
         self.node.saw_stamp(t)
         qdd = self.accel.update(t, qd).copy()
         if self.states and t <= self.states[-1][0]:
             self.states.clear()                     # time went back (sim reset): start over
         self.states.append((t, q, qd, qdd))
 
-    def joint_torques_callback(self, msg: JointState) -> None:
+    def joint_torques_callback(self, buffer: bytes) -> None:
+        try:
+            msg = self._torque_reader.read(buffer)
+        except CdrError as exc:
+            self.node.reject('torques_malformed', f'joint torques refused: {exc}')
+            return
         index = self.index_of(msg.name)
         if index is None:
             self.node.reject('torques_missing_joints',
@@ -129,11 +141,11 @@ class JointInputs:
             self.node.reject('torques_malformed', 'joint torques without one effort per name '
                              'refused')
             return
-        tau = np.asarray(msg.effort, dtype=float)[index]
-        if not np.all(np.isfinite(tau)):
+        tau = msg.effort[index]
+        if not np.isfinite(tau).all():
             self.node.reject('torques_non_finite', 'joint torques with NaN or Inf refused')
             return
-        t = from_time(msg.header.stamp)
+        t = seconds(msg.sec, msg.nanosec)
         self.node.saw_stamp(t)
         if self.torques and t <= self.torques[-1][0]:
             self.torques.clear()
@@ -472,9 +484,11 @@ class ForceEstimator(Node):
             self.joint_torque_sub = None
         else:
             self.joint_state_sub = self.create_subscription(
-                JointState, '/joint_states', self.inputs.joint_states_callback, SENSOR)
+                JointState, '/joint_states', self.inputs.joint_states_callback, SENSOR,
+                raw=True)
             self.joint_torque_sub = self.create_subscription(
-                JointState, '/joint_torques', self.inputs.joint_torques_callback, SENSOR)
+                JointState, '/joint_torques', self.inputs.joint_torques_callback, SENSOR,
+                raw=True)
         # wall periods (the steady clock): diagnostics come also before a first /clock
         self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
                                             self.diagnostics_callback,

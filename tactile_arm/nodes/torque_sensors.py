@@ -20,6 +20,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from tactile_arm.ros import diagnostics as diag
+from tactile_arm.ros import raw_inputs, raw_outputs
 from tactile_arm.ros.conversions import JointIndex
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
@@ -28,6 +29,7 @@ from tactile_arm.torque.node_config import calibration_path, sensor_array, TORQU
 from tactile_arm.torque.vector_reader import VectorReader
 
 WARN_THROTTLE_S = 2.0
+JOINT_STATE_RATE_HZ = 500.0      # the driver's control_rate_hz
 
 
 class TorqueSensors(Node):
@@ -44,12 +46,15 @@ class TorqueSensors(Node):
         self.saturated = np.zeros(len(self.joints), dtype=np.int64)
         self.saturated_now = np.zeros(len(self.joints), dtype=bool)
         self._index = JointIndex(self.joints)
-        # one output per joint state: one second of history at the driver's 1 kHz (for_rate)
+        # one output per joint state: one second of history at the driver's 500 Hz (for_rate);
+        # serialized in and out (ros/raw_inputs.py, ros/raw_outputs.py)
         self.torque_pub = self.create_publisher(JointState, '/joint_torques',
-                                                for_rate(STREAM, 1000.0))
+                                                for_rate(STREAM, JOINT_STATE_RATE_HZ))
+        self.torque_msg = raw_outputs.JointStateTemplate(self.joints, arrays=('effort',))
+        self.joint_state_reader = raw_inputs.JointStateReader()
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.joint_state_sub = self.create_subscription(
-            JointState, '/joint_states', self.joint_states_callback, SENSOR)
+            JointState, '/joint_states', self.joint_states_callback, SENSOR, raw=True)
         # wall periods (the steady clock): diagnostics come also before a first /clock
         self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
                                             self.diagnostics_callback,
@@ -61,7 +66,12 @@ class TorqueSensors(Node):
         """Positions of our joints in a message's name list (None if one is missing)."""
         return self._index(names)
 
-    def joint_states_callback(self, msg: JointState) -> None:
+    def joint_states_callback(self, buffer: bytes) -> None:
+        try:
+            msg = self.joint_state_reader.read(buffer)
+        except raw_inputs.CdrError as exc:
+            self.reject('joint_states_malformed', f'joint state refused: {exc}')
+            return
         index = self.index_of(msg.name)
         if index is None:
             self.reject('joint_states_missing_joints',
@@ -71,16 +81,14 @@ class TorqueSensors(Node):
             self.reject('joint_states_malformed', 'joint states with effort of the wrong '
                         'length refused')
             return
-        load = np.asarray(msg.effort, dtype=float)[index]
-        if not np.all(np.isfinite(load)):
+        load = msg.effort[index]
+        if not np.isfinite(load).all():
             self.reject('joint_states_non_finite', 'joint states with NaN or Inf effort refused')
             return
         reading = self.reader.read(load)
-        out = JointState()
-        out.header = msg.header
-        out.name = list(self.joints)
-        out.effort = reading.torque_nm.tolist()
-        self.torque_pub.publish(out)
+        # stamped with the joint state (the estimator pairs them by stamp)
+        self.torque_pub.publish(self.torque_msg.serialize(
+            msg.sec * 1_000_000_000 + msg.nanosec, effort=reading.torque_nm))
         self.counts['readings'] += 1
         self.saturated += reading.saturated
         self.saturated_now = reading.saturated

@@ -49,8 +49,12 @@ ARM_DRIVER_PARAMS = (
               'Protective stop: servo torque limit as a fraction of each joint torque limit',
               min_value=0.01, max_value=1.0),
     ParamSpec('sensor_rate_hz', 500.0,
-              'Rate of the raw skin contacts and of the ground truth; a divisor of '
-              'physics_rate_hz', min_value=1.0, max_value=5000.0, read_only=True),
+              'Rate of the raw skin contacts and of the force gauge (the metrics\' source); a '
+              'divisor of physics_rate_hz', min_value=1.0, max_value=5000.0, read_only=True),
+    ParamSpec('ground_truth_rate_hz', 100.0,
+              'Rate of the true contact wrench and point (and probe position): the estimate\'s '
+              'rate, what they are compared with; a divisor of physics_rate_hz',
+              min_value=1.0, max_value=5000.0, read_only=True),
     ParamSpec('skin_nodes_rate_hz', 100.0, 'Rate of the TacLink skin node positions (the '
               "cameras' frame rate); a divisor of physics_rate_hz",
               min_value=1.0, max_value=1000.0, read_only=True),
@@ -76,7 +80,8 @@ def start_positions(values: Mapping[str, Any]) -> Optional[List[float]]:
     return q
 
 
-RATE_PARAMS = ('control_rate_hz', 'sensor_rate_hz', 'skin_nodes_rate_hz')
+RATE_PARAMS = ('control_rate_hz', 'sensor_rate_hz', 'ground_truth_rate_hz',
+               'skin_nodes_rate_hz')
 
 
 def steps_per(values: Mapping[str, Any], rate_param: str) -> int:
