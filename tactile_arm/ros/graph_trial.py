@@ -198,7 +198,7 @@ def watch_graph(command: List[str], profile: str, need: Dict[str, int], sim_dura
     message). ``force_topic`` is the force the metrics use (key 'gauge')."""
     import rclpy
     from geometry_msgs.msg import WrenchStamped
-    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Bool, Float64MultiArray, String
 
@@ -214,7 +214,9 @@ def watch_graph(command: List[str], profile: str, need: Dict[str, int], sim_dura
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node('graph_trial_observer', context=context)
-    executor = SingleThreadedExecutor(context=context)
+    # the EventsExecutor: about a quarter of the single-threaded executor's CPU per message
+    # (this observer takes ~1600 messages a second; it shares the 2 cores with the graph)
+    executor = EventsExecutor(context=context)
     executor.add_node(node)
     raw: Dict[str, List[bytes]] = {k: [] for k in ('gauge', 'command', 'wrench', 'joints',
                                                    'teleop')}
