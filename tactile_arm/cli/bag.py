@@ -21,7 +21,7 @@ import threading
 import time
 from typing import Dict, List
 
-from tactile_arm.cli.env import stop_process_group
+from tactile_arm.cli.env import proc_cpu_seconds, stop_process_group
 
 COMMAND = 'bag'
 SUBSCRIPTION_DEPTH = 10000        # as tactile_arm.ros.bag_recorder (not imported: it needs rclpy)
@@ -361,12 +361,6 @@ def reindex_main(args) -> int:
 # -- the benchmark ---------------------------------------------------------------------------
 
 
-def _proc_cpu_s(pid: int) -> float:
-    with open(f'/proc/{pid}/stat') as stream:
-        fields = stream.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
-
-
 def _busy_cpu_s() -> float:
     """CPU seconds the whole machine spent busy (all cores, /proc/stat)."""
     with open('/proc/stat') as stream:
@@ -413,7 +407,8 @@ def _bench_run(compression: str, duration: float, work: Path, env: Dict[str, str
             output.append(line)
             word = line.split(' ', 1)[0]
             if word in ('START', 'END') and recorder.poll() is None:
-                marks[word] = (time.monotonic(), _proc_cpu_s(recorder.pid), _busy_cpu_s())
+                marks[word] = (time.monotonic(), proc_cpu_seconds(recorder.pid),
+                               _busy_cpu_s())
 
     def stall() -> None:   # SIGSTOP the recorder for stall_ms every 5 s of publishing
         while 'START' not in marks and publisher.poll() is None:

@@ -4,9 +4,10 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from typing import Dict
+
+from tactile_arm.cli.env import proc_cpu_seconds
 
 
 def register_bench(bsub) -> None:
@@ -35,13 +36,6 @@ def in_process_steps_per_s(scenario: str, link: str, steps: int) -> Dict[str, fl
         world.step()
     elapsed = time.perf_counter() - start
     return {'steps_per_s': steps / elapsed, 'contacts_at_end': len(world.contacts())}
-
-
-def _proc_cpu_s(pid: int) -> float:
-    with open(f'/proc/{pid}/stat') as fh:
-        fields = fh.read().rsplit(')', 1)[1].split()
-    ticks = os.sysconf('SC_CLK_TCK')
-    return (int(fields[11]) + int(fields[12])) / ticks
 
 
 def driver_process(duration: float) -> Dict[str, float]:
@@ -75,10 +69,10 @@ def driver_process(duration: float) -> Dict[str, float]:
         time.sleep(0.5)
         arrivals.clear()
         sim_times.clear()
-        cpu0, wall0 = _proc_cpu_s(proc.pid), time.monotonic()
+        cpu0, wall0 = proc_cpu_seconds(proc.pid), time.monotonic()
         while time.monotonic() - wall0 < duration:
             rclpy.spin_once(node, timeout_sec=0.05)
-        cpu1, wall1 = _proc_cpu_s(proc.pid), time.monotonic()
+        cpu1, wall1 = proc_cpu_seconds(proc.pid), time.monotonic()
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -43,6 +43,8 @@ import tempfile
 import time
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
+from tactile_arm.cli.env import proc_stat
+
 CONTACT_FORCE_N = 0.05        # an estimate above this: the link touches (the metrics' onset)
 RATES_S = 3.0                 # after the window: every topic's rate
 CPU_SLICE_S = 0.5
@@ -98,16 +100,6 @@ def register_bench(bsub) -> None:
 
 # --- processes ---------------------------------------------------------------------------------
 
-def _proc_stat(pid: int) -> Optional[Tuple[int, float]]:
-    """(ppid, CPU s of the process itself) from /proc, or None if it is gone."""
-    try:
-        with open(f'/proc/{pid}/stat') as fh:
-            fields = fh.read().rsplit(')', 1)[1].split()
-    except (FileNotFoundError, ProcessLookupError):
-        return None
-    ticks = os.sysconf('SC_CLK_TCK')
-    return int(fields[1]), (int(fields[11]) + int(fields[12])) / ticks
-
 
 def _proc_name(pid: int) -> str:
     try:
@@ -135,7 +127,7 @@ class ProcessTree:
         children: Dict[int, List[int]] = defaultdict(list)
         for entry in os.listdir('/proc'):
             if entry.isdigit():
-                st = _proc_stat(int(entry))
+                st = proc_stat(int(entry))
                 if st is not None:
                     children[st[0]].append(int(entry))
         return children
@@ -149,7 +141,7 @@ class ProcessTree:
             stack = [top]
             while stack:
                 pid = stack.pop()
-                st = _proc_stat(pid)
+                st = proc_stat(pid)
                 if st is not None:
                     out[self.names[top]] += st[1]
                 stack.extend(children.get(pid, []))

@@ -25,6 +25,8 @@ import subprocess
 import time
 from typing import Any, Dict, List, Optional
 
+from tactile_arm.cli.env import proc_cpu_seconds
+
 LATENCY_NOTE = ('not measured: force_estimator has no TacLink path yet (sources: {sources}); '
                 'the camera frame -> /contact/wrench p99 is measured once it reads '
                 '/taclink/camN/image_raw')
@@ -67,12 +69,6 @@ def estimation_figures(frames: int) -> Dict[str, Any]:
     out['frame_pairs_per_s'] = out['frame_pairs_per_s_wall_clock']
     out['depth_model'] = settings.depth_model
     return out
-
-
-def _proc_cpu_s(pid: int) -> float:
-    with open(f'/proc/{pid}/stat') as fh:
-        fields = fh.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 SCENARIOS = ('static_skin', 'pressing', 'all_moving')
@@ -173,10 +169,10 @@ def camera_node_figures(rate: float, duration: float) -> Dict[str, Any]:
                 a.clear()
             latency.clear()
             state['sent'] = 0
-            cpu0, wall0 = _proc_cpu_s(proc.pid), time.monotonic()
+            cpu0, wall0 = proc_cpu_seconds(proc.pid), time.monotonic()
             while time.monotonic() - wall0 < duration:
                 executor.spin_once(timeout_sec=0.01)
-            cpu1, wall1 = _proc_cpu_s(proc.pid), time.monotonic()
+            cpu1, wall1 = proc_cpu_seconds(proc.pid), time.monotonic()
             wall = wall1 - wall0
             lat = np.asarray(latency) * 1e3
             results[scenario] = {
@@ -285,7 +281,7 @@ def graph_latency_figures(duration: float, rtf: float = 0.5) -> Dict[str, Any]:
         for a in arrivals:
             a.clear()
         start = time.monotonic()
-        cpu_start = [_proc_cpu_s(proc.pid) for proc in procs]
+        cpu_start = [proc_cpu_seconds(proc.pid) for proc in procs]
         next_command = start
         while time.monotonic() - start < duration:
             now = time.monotonic()
@@ -296,7 +292,7 @@ def graph_latency_figures(duration: float, rtf: float = 0.5) -> Dict[str, Any]:
                 next_command = now + 0.01
             executor.spin_once(timeout_sec=0.002)
         wall = time.monotonic() - start
-        cpu = {name: 100.0 * (_proc_cpu_s(proc.pid) - c0) / wall
+        cpu = {name: 100.0 * (proc_cpu_seconds(proc.pid) - c0) / wall
                for name, proc, c0 in zip(names, procs, cpu_start)}
         settle = time.monotonic() + 1.5                  # the estimator's last diagnostics
         while time.monotonic() < settle:

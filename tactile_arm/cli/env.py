@@ -5,7 +5,7 @@ import signal
 import subprocess
 import sys
 from pathlib import Path
-from typing import Optional
+from typing import Optional, Tuple
 
 
 def ensure_ament_prefix() -> None:
@@ -22,6 +22,25 @@ def child_env() -> dict:
     env = dict(os.environ)
     env.setdefault('PYTHONUNBUFFERED', '1')
     return env
+
+
+def proc_stat(pid: int) -> Optional[Tuple[int, float]]:
+    """(parent pid, CPU seconds used by the process itself: user + system) from
+    ``/proc/<pid>/stat``, or None if the process is gone."""
+    try:
+        with open(f'/proc/{pid}/stat') as fh:
+            fields = fh.read().rsplit(')', 1)[1].split()
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+    return int(fields[1]), (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def proc_cpu_seconds(pid: int) -> float:
+    """CPU seconds (user + system) the process ``pid`` has used (FileNotFoundError if gone)."""
+    stat = proc_stat(pid)
+    if stat is None:
+        raise FileNotFoundError(f'no process {pid}')
+    return stat[1]
 
 
 def stop_process_group(proc: subprocess.Popen, sig: int = signal.SIGINT,

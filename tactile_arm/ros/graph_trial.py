@@ -131,6 +131,7 @@ def _time_arguments(real_time_factor: float) -> List[str]:
             '--set', f'arm_driver.real_time_factor={real_time_factor}']
 
 
+SETTLE_S = 2.0          # wall s between "every stream flows" and the operator's start
 READY_MESSAGES = {'gauge': 50, 'command': 50, 'joints': 100, 'teleop': 50}
 
 
@@ -246,6 +247,11 @@ def watch_graph(command: List[str], profile: str, need: Dict[str, int], sim_dura
                              lambda m: stops.append(bool(m.data)), LATCHED)
     try:
         wait_until_ready(executor, raw, proc, log_path, need, startup_timeout)
+        # every stream flows; the processes finish starting (first frames, first estimates)
+        # before the operator moves, as an operator waits for a robot that has just come up
+        settle = time.monotonic() + SETTLE_S
+        while time.monotonic() < settle:
+            executor.spin_once(timeout_sec=0.05)
         set_profile(executor, node, profile, startup_timeout)
         t_first = None          # sim time of the joint state when the operator began
         deadline = time.monotonic() + startup_timeout
