@@ -35,6 +35,6 @@ admittance_controller:
     moving_velocity: 0.01
     observer_gain: 50.0
     observer_threshold_Nm: 2.0
-    joint_states_per_command: 2
+    joint_states_per_command: 1     # a command per 500 Hz joint state (the batch: 500 Hz)
     operator_timeout_s: 0.1
     diagnostics_period_s: 1.0

@@ -14,8 +14,8 @@ time, in the graph's order and at its rates:
   node's parameter file (``config/admittance_controller.yaml``) and the trial's M, C, eps_c
   and strategy: J_c at the estimated contact point (Eq. 4), the strategy (reactive Eqs. 3-6,
   control stop, none), the fail-safe; on the stiff link the tau-observer on the joint loads
-  (``contact_source: observer``, Sec. IV-C), fed every joint state (1 kHz) as in the node;
-  one command per two joint states (500 Hz);
+  (``contact_source: observer``, Sec. IV-C), fed every physics step (1 kHz; the node sees
+  the driver's 500 Hz joint states); one command per two steps (500 Hz, as the node);
 - ``teleop``: a constant joint-1 speed toward the fixture, from the first contact estimate's
   arrival on (the controller's fail-safe holds a moving arm that has no estimate yet; in the
   graph the operator starts once the estimator is up).

@@ -16,9 +16,8 @@ Tolerances:
   on 98 % of the stamps, the others within 0.5 N (one torque sample, 1 ms, older or newer).
 - admittance_controller: the command follows from the same inputs, but which estimate is the
   latest at a given joint state depends on when the messages arrive (two streams from one
-  player), and a fresh controller may answer the other one of each two joint states (1 ms
-  apart), so each replayed command is compared with the recorded ones interpolated at its
-  stamp: |qd_d difference| p95 <= 0.005 rad/s, max <= 0.025 rad/s (measured: soft 1.8e-3 /
+  player), so each replayed command is compared with the recorded ones interpolated at its
+  stamp (the controller answers every 500 Hz joint state): |qd_d difference| p95 <= 0.005 rad/s, max <= 0.025 rad/s (measured: soft 1.8e-3 /
   7.4e-3, stiff 4.4e-3 / 1.8e-2), the reaction's start within 10 ms, after the first 50 ms (a
   fresh controller has no estimate before the first one is played).
 """
@@ -169,10 +168,9 @@ def engaged_stamp(commands: Sequence[JointState], reference: float) -> float:
 
 def compare_commands(expected: Sequence[JointState], got: Sequence[JointState]
                      ) -> Tuple[float, float, float, float]:
-    """(coverage, p95 and max of |qd_d difference| rad/s, engagement stamp difference s). The controller
-    answers every second joint state, and which of the two a fresh controller starts with is
-    not fixed: a recorded command is covered by a replayed one within 1.5 ms, and each replayed
-    command is compared with the recorded commands interpolated at its stamp."""
+    """(coverage, p95 and max of |qd_d difference| rad/s, engagement stamp difference s): a
+    recorded command is covered by a replayed one within 1.5 ms, and each replayed command is
+    compared with the recorded commands interpolated at its stamp."""
     start = min(stamp_of(m) for m in expected) + WARMUP_S
     want = sorted((m for m in expected if stamp_of(m) >= start), key=stamp_of)
     have = sorted((m for m in got if start <= stamp_of(m) <= stamp_of(want[-1])), key=stamp_of)
