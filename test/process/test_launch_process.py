@@ -81,3 +81,31 @@ def test_launch_record_refuses_an_existing_directory_and_a_recorder_that_cannot_
     assert out.returncode == 1, out.stdout + out.stderr
     assert 'the recorder exited with code' in out.stderr and 'before it started' in out.stderr
     assert '[launch] ur5e_taclink: started' not in out.stdout     # no node was started
+
+
+def test_compose_runs_the_sensing_nodes_in_one_process_and_refuses_unknown_nodes(procs):
+    """``--compose sensing``: one ``container`` process for camera, estimator, controller and
+    teleop beside the driver; the estimate and the commands flow as with separate processes,
+    each node with its own parameters (the teleop's profile, the estimator's source)."""
+    from geometry_msgs.msg import WrenchStamped
+    from std_msgs.msg import Float64MultiArray
+    launch = procs.start(tactile_arm_cmd() + ['launch', 'ur5e_taclink', 'teleop:=true',
+                                              '--compose', 'sensing'], name='launch')
+    with GraphProbe() as probe:
+        wrenches = probe.collect(WrenchStamped, '/contact/wrench')
+        commands = probe.collect(Float64MultiArray, '/joint_velocity_controller/commands')
+        operator = probe.collect(Float64MultiArray, '/teleop/joint_velocity')
+        assert probe.spin_until(lambda: len(wrenches) > 20 and len(commands) > 20
+                                and len(operator) > 5, 60.0), procs.log(launch)[-3000:]
+    # each child: <venv python> <prefix>/lib/tactile_arm/<executable> ...
+    names = sorted(os.path.basename(open(f'/proc/{p}/cmdline').read().split('\0')[1])
+                   for p in _child_pids(launch.pid))
+    assert names == ['arm_driver', 'container'], names
+    os.kill(launch.pid, signal.SIGTERM)
+    assert launch.wait(30) == 0, procs.log(launch)[-3000:]
+    log = procs.log(launch)
+    assert '[taclink_camera+force_estimator+admittance_controller+teleop] ' in log
+    assert 'sources taclink' in log              # the estimator got its own parameters
+    bad = procs.run(tactile_arm_cmd() + ['launch', 'ur5e_taclink', '--compose',
+                                         'taclink_camera,nobody'], timeout=60)
+    assert bad.returncode == 2 and 'no node nobody in this launch' in bad.stderr

@@ -85,3 +85,15 @@ def test_message_helpers_round_trip():
         from_plain(JointState, {'nope': 1})
     long = to_plain(Float64MultiArray(data=[0.0] * 100))
     assert 'length 100' in long['data']
+
+
+def test_container_argument_groups():
+    from tactile_arm.nodes.container import parse_groups
+    groups = parse_groups(['--node', 'taclink_camera', '--ros-args', '-p', 'a:=1',
+                           '--node', 'teleop', '--ros-args', '-r', '__node:=op'])
+    assert groups == [('taclink_camera', ['--ros-args', '-p', 'a:=1']),
+                      ('teleop', ['--ros-args', '-r', '__node:=op'])]
+    for argv, message in ((['teleop'], 'usage'), (['--node', 'nobody'], 'no node'),
+                          (['--node'], 'needs an executable')):
+        with pytest.raises(ValueError, match=message):
+            parse_groups(argv)
