@@ -52,13 +52,13 @@ from tactile_arm.ros.conversions import to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, SENSOR, STREAM
+from tactile_arm.sim.driver_config import CONTROL_RATE_HZ
 
 COMMAND_TOPIC = '/joint_velocity_controller/commands'
 WARN_THROTTLE_S = 1.0
 HOLD_LOG_THROTTLE_S = 10.0
 ENGAGED = ('reactive', 'stopped')
 CONTACT_FRAMES = ('', 'world')
-JOINT_STATE_RATE_HZ = 500.0       # the driver's default /joint_states rate (control_rate_hz)
 LATENCY_SAMPLES = 100_000         # sensing-to-command latencies kept for the percentiles
 
 
@@ -90,7 +90,7 @@ class AdmittanceController(Node):
         self._engaged_since = float('nan')
 
         # one second of history at the nominal command rate, for a recorder (qos.for_rate)
-        command_rate = JOINT_STATE_RATE_HZ / p['joint_states_per_command']
+        command_rate = CONTROL_RATE_HZ / p['joint_states_per_command']   # the driver's default
         self.command_pub = self.create_publisher(Float64MultiArray, COMMAND_TOPIC,
                                                  for_rate(COMMAND, command_rate))
         self.mode_pub = self.create_publisher(String, '~/mode', LATCHED)
@@ -206,7 +206,8 @@ class AdmittanceController(Node):
                         'sign of life for the fail-safe)')
         else:
             self.counts['contact_estimates'] += 1
-            self._estimate_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            self._estimate_ns = raw_inputs.nanoseconds(msg.header.stamp.sec,
+                                                       msg.header.stamp.nanosec)
 
     def contact_point_callback(self, msg: PointStamped) -> None:
         if msg.header.frame_id not in CONTACT_FRAMES:
@@ -257,7 +258,7 @@ class AdmittanceController(Node):
         self._last_step = step
         self.counts['commands'] += 1
         self.commanded_pub.publish(self.commanded_msg.serialize(
-            stamp[0] * 1_000_000_000 + stamp[1], velocity=step.joint_velocity,
+            raw_inputs.nanoseconds(*stamp), velocity=step.joint_velocity,
             effort=step.external_torque))
         if step.mode != self._mode:
             self.mode_changed(step)

@@ -50,8 +50,9 @@ from tactile_arm.sim.world import ArmWorld
 
 COMMAND_TOPIC = '/joint_velocity_controller/commands'
 MAX_CATCH_UP_STEPS = 50       # realtime: more steps due than this in one tick is an overrun
-MAX_COMMANDS_PER_TICK = 100   # realtime: commands read at one tick (the history's depth)
-NS = 1_000_000_000
+# realtime: commands read at one tick, at most (more than the subscription's history of 10)
+MAX_COMMANDS_PER_TICK = 100
+NS = raw_outputs.NS
 WARN_THROTTLE_S = 1.0
 
 
@@ -432,7 +433,7 @@ class ArmDriver(Node):
 
 def _time(stamp_ns: int):
     from builtin_interfaces.msg import Time
-    sec, nanosec = divmod(stamp_ns, NS)
+    sec, nanosec = raw_outputs.split_ns(stamp_ns)
     return Time(sec=sec, nanosec=nanosec)
 
 

@@ -54,7 +54,8 @@ from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import PolledSubscription, take_waiting
 from tactile_arm.ros.qos import SENSOR, STREAM
-from tactile_arm.ros.raw_inputs import CdrError, JointStateReader, RawJointStates, seconds
+from tactile_arm.ros.raw_inputs import (
+    CdrError, JointStateReader, nanoseconds, RawJointStates, seconds)
 from tactile_arm.skin.node_config import split_names
 
 WARN_THROTTLE_S = 2.0
@@ -376,7 +377,7 @@ class TacLinkPath:
         if fault is not None:
             self._fault(fault[0].name.lower(), f'cam{camera}: {fault[1]}')
             return
-        self.frames.add(camera, stamp[0] * 1_000_000_000 + stamp[1], image)
+        self.frames.add(camera, nanoseconds(*stamp), image)
 
     def _on_image(self, camera: int):
         def image_callback(buffer: bytes) -> None:

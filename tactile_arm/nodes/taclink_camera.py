@@ -29,7 +29,7 @@ from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
 from tactile_arm.resources import share_dir
 from tactile_arm.ros import diagnostics as diag
-from tactile_arm.ros import raw_outputs
+from tactile_arm.ros import raw_inputs, raw_outputs
 from tactile_arm.ros.conversions import read_point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
@@ -110,7 +110,7 @@ class TacLinkCamera(Node):
         images = self.renderer.render_nodes(data[:, :3].astype(np.float64))
         self._period_render_s.append(time.perf_counter() - start)
         self._period_restamped.append(sum(r.last_restamped for r in self.renderer.renderers))
-        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        stamp_ns = raw_inputs.nanoseconds(msg.header.stamp.sec, msg.header.stamp.nanosec)
         for i, image in enumerate(images):
             self.image_pubs[i].publish(self.image_msgs[i].serialize(stamp_ns, image.tobytes()))
             self.info_pubs[i].publish(self.info_msgs[i].serialize(stamp_ns))
@@ -152,25 +152,13 @@ class TacLinkCamera(Node):
 
 def camera_info_template(intrinsics: CameraIntrinsics, frame_id: str
                          ) -> raw_outputs.StampedTemplate:
-    """The serialized CameraInfo of :func:`camera_info`, the stamp patched per frame."""
-    msg = camera_info(intrinsics, frame_id)
-    return raw_outputs.camera_info(frame_id, msg.height, msg.width, msg.distortion_model,
-                                   msg.d, msg.k, msg.r, msg.p)
-
-
-def camera_info(intrinsics: CameraIntrinsics, frame_id: str) -> CameraInfo:
-    """sensor_msgs/CameraInfo of a calibration (K, D, R, P as in its camera_info YAML)."""
+    """The serialized sensor_msgs/CameraInfo of a calibration (K, D, R, P as in its
+    camera_info YAML), the stamp patched per frame."""
     info = intrinsics.to_camera_info_dict()
-    msg = CameraInfo()
-    msg.header.frame_id = frame_id
-    msg.width = info['image_width']
-    msg.height = info['image_height']
-    msg.distortion_model = info['distortion_model']
-    msg.d = list(info['distortion_coefficients']['data'])
-    msg.k = list(info['camera_matrix']['data'])
-    msg.r = list(info['rectification_matrix']['data'])
-    msg.p = list(info['projection_matrix']['data'])
-    return msg
+    return raw_outputs.camera_info(
+        frame_id, info['image_height'], info['image_width'], info['distortion_model'],
+        info['distortion_coefficients']['data'], info['camera_matrix']['data'],
+        info['rectification_matrix']['data'], info['projection_matrix']['data'])
 
 
 def main(args=None) -> None:

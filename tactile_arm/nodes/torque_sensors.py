@@ -25,11 +25,11 @@ from tactile_arm.ros.conversions import JointIndex
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.qos import for_rate, SENSOR, STREAM
+from tactile_arm.sim.driver_config import CONTROL_RATE_HZ
 from tactile_arm.torque.node_config import calibration_path, sensor_array, TORQUE_SENSORS_PARAMS
 from tactile_arm.torque.vector_reader import VectorReader
 
 WARN_THROTTLE_S = 2.0
-JOINT_STATE_RATE_HZ = 500.0      # the driver's control_rate_hz
 
 
 class TorqueSensors(Node):
@@ -49,7 +49,7 @@ class TorqueSensors(Node):
         # one output per joint state: one second of history at the driver's 500 Hz (for_rate);
         # serialized in and out (ros/raw_inputs.py, ros/raw_outputs.py)
         self.torque_pub = self.create_publisher(JointState, '/joint_torques',
-                                                for_rate(STREAM, JOINT_STATE_RATE_HZ))
+                                                for_rate(STREAM, CONTROL_RATE_HZ))
         self.torque_msg = raw_outputs.JointStateTemplate(self.joints, arrays=('effort',))
         self.joint_state_reader = raw_inputs.JointStateReader()
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -88,7 +88,7 @@ class TorqueSensors(Node):
         reading = self.reader.read(load)
         # stamped with the joint state (the estimator pairs them by stamp)
         self.torque_pub.publish(self.torque_msg.serialize(
-            msg.sec * 1_000_000_000 + msg.nanosec, effort=reading.torque_nm))
+            raw_inputs.nanoseconds(msg.sec, msg.nanosec), effort=reading.torque_nm))
         self.counts['readings'] += 1
         self.saturated += reading.saturated
         self.saturated_now = reading.saturated

@@ -113,6 +113,11 @@ def seconds(sec: int, nanosec: int) -> float:
     return sec + nanosec * 1e-9
 
 
+def nanoseconds(sec: int, nanosec: int) -> int:
+    """A stamp in integer nanoseconds (exact, as the byte templates of raw_outputs take it)."""
+    return sec * 1_000_000_000 + nanosec
+
+
 class ImageFields(NamedTuple):
     """The fields of a serialized sensor_msgs/Image; the pixels stay in the buffer."""
 
@@ -181,57 +186,61 @@ def float64_array_data(buffer) -> np.ndarray:
     return r.float64s()
 
 
+class _JointStateLayout(NamedTuple):
+    """Where the fields of one stream's serialized JointStates lie."""
+
+    size: int                         # bytes of the whole message
+    prefix: bytes                     # bytes 12 (after the stamp) up to the position count
+    frame_id: str
+    names: List[str]
+    counts: Tuple[int, int, int]      # offsets of the three array lengths
+    arrays: Tuple[Tuple[int, int], ...]   # (offset, length) of position, velocity, effort
+
+
 class JointStateReader:
     """:func:`joint_state_fields` for a stream whose frame and names do not change: the
-    layout of the first message (where its arrays start) is kept, and a message whose bytes
-    up to the first array equal the kept ones is read at the kept offsets (the stamp and three
-    array views: about a tenth of a full parse). Any other message is parsed in full, and its
-    layout kept instead."""
+    layout of the last message parsed in full is kept, and a message of the same size whose
+    bytes up to the first array and whose array lengths equal the kept ones is read at the kept
+    offsets (the stamp and three array views: a third of a full parse, measured here). Any
+    other message is parsed in full (once), and its layout kept instead."""
 
     _STAMP = struct.Struct('<iI')
 
     def __init__(self) -> None:
-        self._prefix = b''            # bytes 12 (after the stamp) .. the position count
-        self._layout = None           # (size, frame_id, names, offsets and counts)
+        self._layout: Optional[_JointStateLayout] = None
 
     def read(self, buffer) -> JointStateFields:
         layout = self._layout
-        if (layout is not None and len(buffer) == layout[0]
-                and buffer[12:layout[1]] == self._prefix and buffer[0:2] == b'\x00\x01'):
+        if (layout is not None and len(buffer) == layout.size and buffer[0:2] == b'\x00\x01'
+                and buffer[12:12 + len(layout.prefix)] == layout.prefix
+                and all(_UINT32.unpack_from(buffer, c)[0] == n
+                        for c, (_, n) in zip(layout.counts, layout.arrays))):
             sec, nanosec = self._STAMP.unpack_from(buffer, 4)
-            counts = layout[5]
-            if nanosec < 1_000_000_000 and all(
-                    _UINT32.unpack_from(buffer, c)[0] == n for c, (_, n) in zip(counts,
-                                                                                layout[4])):
+            if nanosec < 1_000_000_000:
                 arrays = [np.frombuffer(buffer, dtype='<f8', count=n, offset=o) if n
-                          else np.zeros(0) for o, n in layout[4]]
-                return JointStateFields(sec, nanosec, layout[2], layout[3], *arrays)
-        fields = joint_state_fields(buffer)
-        self._keep_layout(buffer, fields)
-        return fields
+                          else np.zeros(0) for o, n in layout.arrays]
+                return JointStateFields(sec, nanosec, layout.frame_id, layout.names, *arrays)
+        return self._parse(buffer)
 
-    def _keep_layout(self, buffer, fields: 'JointStateFields') -> None:
-        if buffer[1] != 1:
-            self._layout = None               # big endian: always the full parse
-            return
+    def _parse(self, buffer) -> JointStateFields:
+        """The full parse of :func:`joint_state_fields`, noting where the arrays lie."""
         r = CdrReader(buffer)
-        r.stamp()
-        r.string()
-        r.strings()
-        prefix_end = r.pos                    # the position count starts here (aligned)
-        arrays, counts = [], []
+        sec, nanosec = r.stamp()
+        frame_id = r.string()
+        names = r.strings()
+        prefix_end = r.pos
+        counts, spans, arrays = [], [], []
         for _ in range(3):
-            r._advance(4, 0)
+            r._advance(4, 0)                  # the length's alignment
             counts.append(r.pos)
-            n = r.uint32()
-            if n:
-                start = r._advance(8, 8 * n)
-            else:
-                start = r.pos
-            arrays.append((start, n))
-        self._prefix = bytes(buffer[12:prefix_end])
-        self._layout = (len(buffer), prefix_end, fields.frame_id, list(fields.name),
-                        tuple(arrays), tuple(counts))
+            values = r.float64s()
+            arrays.append(values)
+            spans.append((r.pos - 8 * len(values), len(values)))
+        # (big endian: always the full parse)
+        self._layout = (_JointStateLayout(len(buffer), bytes(buffer[12:prefix_end]), frame_id,
+                                          names, tuple(counts), tuple(spans))
+                        if r.endian == '<' else None)
+        return JointStateFields(sec, nanosec, frame_id, names, *arrays)
 
 
 class RawJointStates:

@@ -6,6 +6,8 @@ from typing import Any, List, Mapping, Optional
 from tactile_arm.params import ParamSpec
 from tactile_arm.sim.world import SCENARIOS, WorldConfig
 
+CONTROL_RATE_HZ = 500.0   # the UR5e's RTDE interface: /joint_states and commands (the default)
+
 ARM_DRIVER_PARAMS = (
     ParamSpec('scenario', 'ur5e_taclink', 'MJCF scenario to simulate',
               choices=tuple(sorted(SCENARIOS)), read_only=True),
@@ -25,7 +27,7 @@ ARM_DRIVER_PARAMS = (
               read_only=True),
     ParamSpec('real_time_factor', 1.0, 'Target sim seconds per wall second (realtime mode; '
               'other than 1 needs publish_clock)', min_value=0.01, max_value=10.0),
-    ParamSpec('control_rate_hz', 500.0,
+    ParamSpec('control_rate_hz', CONTROL_RATE_HZ,
               "Rate of the driver's interface (the UR5e's RTDE: 500 Hz): /joint_states (and "
               '/clock) once per this many physics steps; a divisor of physics_rate_hz',
               min_value=1.0, max_value=5000.0, read_only=True),
