@@ -4,6 +4,7 @@ arm_driver:
   ros__parameters:
     scenario: ur5e_taclink          # ur5e_taclink | whole_arm_4dof
     link: soft                      # soft (TacLink) | stiff (acrylic pipe + silicone pad)
+    skin_region: gauge              # gauge (130 soft nodes facing the fixture) | full (384)
     physics_rate_hz: 1000.0         # [100, 5000]
     mode: realtime                  # realtime | lockstep
     publish_clock: false            # false: system-clock stamps; true: sim time + /clock

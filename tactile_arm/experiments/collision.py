@@ -56,11 +56,11 @@ from tactile_arm.metrics.collision import collision_metrics, CollisionMetrics
 from tactile_arm.params import defaults, validate_all
 from tactile_arm.resources import config_path
 from tactile_arm.sim.mjcf_gen import FIXTURE_OFFSET_RAD
-from tactile_arm.sim.world import ArmWorld, WorldConfig
+from tactile_arm.sim.world import GAUGE_SKIN_REGION, ArmWorld, WorldConfig
 
 # Active skin region of the batch model: the rings and azimuths around the gauge fixture
 # (docs/experiments.md: checked against the full skin).
-BATCH_SKIN_REGION = (3, 13, 5, 18)
+BATCH_SKIN_REGION = GAUGE_SKIN_REGION
 MOMENT_ARM_M = 0.5        # l_f (Sec. IV-B): the fixture force's moment arm about joint 1
 CONTROLLER_FILE = 'admittance_controller.yaml'
 CAMERA_FILE = 'taclink_camera.yaml'

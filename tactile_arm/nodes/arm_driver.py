@@ -346,6 +346,15 @@ class ArmDriver(Node):
         if w.spec.gauge_geoms:
             wrench[:3] = w.gauge_force()
             self.gauge_pub.publish(self.wrench_msg.serialize(stamp_ns, wrench))
+        outside = w.contacts_outside_soft_skin()
+        if outside:
+            self.counts['contacts_outside_soft_skin'] += outside
+            self.get_logger().warn(
+                'contact on the TacLink outside its simulated soft region (skin_region: '
+                f'{self.params["skin_region"]}): the skin is rigid there and the camera sees '
+                'no deformation; start the driver with skin_region:=full for contacts there '
+                f'(x{self.counts["contacts_outside_soft_skin"]})',
+                throttle_duration_sec=WARN_THROTTLE_S)
         if self.patch_pubs:
             stamp = _time(stamp_ns)
             for patch, pub in self.patch_pubs.items():
@@ -413,6 +422,14 @@ class ArmDriver(Node):
                         stop.reason if stop.latched else 'clear',
                         {'latched': stop.latched, 'count': stop.count}),
         ]
+        if self.nodes_pub is not None:
+            outside = self.counts['contacts_outside_soft_skin']
+            statuses.append(diag.status(
+                'arm_driver: skin region', diag.WARN if outside else diag.OK,
+                f'{self.params["skin_region"]}: {len(self.world.skin_body_ids)} soft nodes, '
+                f'{outside} contacts outside them',
+                {'skin_region': self.params['skin_region'],
+                 'soft_nodes': len(self.world.skin_body_ids), 'contacts_outside': outside}))
         self.diag_pub.publish(diag.array(stamp, statuses))
 
     def _lateness_figures(self) -> Dict[str, float]:

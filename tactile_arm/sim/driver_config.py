@@ -4,7 +4,7 @@ import math
 from typing import Any, List, Mapping, Optional
 
 from tactile_arm.params import ParamSpec
-from tactile_arm.sim.world import SCENARIOS, WorldConfig
+from tactile_arm.sim.world import GAUGE_SKIN_REGION, SCENARIOS, WorldConfig
 
 CONTROL_RATE_HZ = 500.0   # the UR5e's RTDE interface: /joint_states and commands (the default)
 
@@ -16,6 +16,12 @@ ARM_DRIVER_PARAMS = (
     ParamSpec('start_positions', '',
               "Start joint positions (rad, comma-separated, in /joint_states order), also "
               "after ~/reset_world; '': the model's start pose", read_only=True),
+    ParamSpec('skin_region', 'gauge',
+              "TacLink skin nodes simulated soft: 'gauge', the 130 nodes facing the gauge "
+              "fixture (GAUGE_SKIN_REGION, as the batch; the other nodes are merged into the "
+              "link, rigid, and a contact there is counted on /diagnostics), about half the "
+              "physics' cost; 'full', all 384 nodes", choices=('gauge', 'full'),
+              read_only=True),
     ParamSpec('physics_rate_hz', 1000.0, 'Physics steps per simulated second',
               min_value=100.0, max_value=5000.0, read_only=True),
     ParamSpec('mode', 'realtime', 'realtime: wall-clock paced; lockstep: a step per command',
@@ -132,4 +138,8 @@ def world_config(values: Mapping[str, Any]) -> WorldConfig:
         protective_stop=values['protective_stop'],
         max_contact_force_N=values['max_contact_force_N'],
         max_servo_torque_scale=values['max_servo_torque_scale'],
+        skin_active_region=(GAUGE_SKIN_REGION if values['skin_region'] == 'gauge'
+                            and values['link'] == 'soft'
+                            and SCENARIOS[values['scenario']].skin_node_prefix else None),
+        skin_merge_inactive=values['skin_region'] == 'gauge',
     )

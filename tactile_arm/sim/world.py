@@ -4,6 +4,7 @@ No ROS here: the ``arm_driver`` node and the batch experiments use this same cla
 model per robot (``models/``) is the single source of truth for kinematics and dynamics.
 """
 
+import math
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence, Tuple
 
@@ -98,6 +99,13 @@ class WorldConfig:
     # (the caller checks that nothing touches them); skin_node_positions() still gives every
     # node, the merged ones at rest. The same dynamics with about half the bodies per step.
     skin_merge_inactive: bool = False
+
+
+# The skin region facing the gauge fixture of ur5e_taclink: rings [3, 13) x azimuths [5, 18),
+# 130 of the 384 nodes. Every press into the fixture by joint 1 touches only these nodes
+# (test_experiments_collision); the batch and, by default, arm_driver (``skin_region: gauge``)
+# simulate only them soft, with the other nodes merged into the link.
+GAUGE_SKIN_REGION = (3, 13, 5, 18)
 
 
 @dataclass
@@ -262,6 +270,7 @@ class ArmWorld:
             max_joint_torque_Nm=tuple(config.max_servo_torque_scale * t
                                       for t in spec.servo_torque_limit)))
         self._arm_geoms = self._subtree_geoms(spec.arm_bodies_root)
+        self._arm_cfrc = self._arm_external_force_rows(spec.arm_bodies_root)
         self._arm_geom_mask = np.zeros(m.ngeom, dtype=bool)
         self._arm_geom_mask[list(self._arm_geoms)] = True
         self._gauge_geoms = {m.geom(g).id for g in spec.gauge_geoms}
@@ -286,19 +295,41 @@ class ArmWorld:
     def _subtree_geoms(self, root: str) -> set:
         m = self.model
         root_id = m.body(root).id
-        bodies = set()
-        for b in range(m.nbody):
-            a = b
-            while a > 0:
-                if a == root_id:
-                    bodies.add(b)
-                    break
-                a = m.body_parentid[a]
-        return {g for g in range(m.ngeom) if m.geom_bodyid[g] in bodies}
+        return {g for g in range(m.ngeom) if self._is_in_subtree(int(m.geom_bodyid[g]), root_id)}
+
+    def _arm_external_force_rows(self, root: str) -> Optional[slice]:
+        """The arm subtree's rows of ``cfrc_ext``, when MuJoCo computes it at each step.
+
+        MuJoCo fills ``cfrc_ext`` (mj_rnePostConstraint) in a step only for a model with
+        force-stage sensors (the fixture's force/torque sensor of ur5e_taclink); a subtree's
+        bodies are consecutive in its body order. Their summed linear parts are the total
+        contact force on the arm (contacts inside the arm cancel), as the contact arrays sum
+        it, without a per-contact pass (test_sim_world checks both agree). None: use those.
+        """
+        m = self.model
+        force_stage = {int(mujoco.mjtSensor.mjSENS_FORCE), int(mujoco.mjtSensor.mjSENS_TORQUE)}
+        if not force_stage & {int(t) for t in m.sensor_type}:
+            return None
+        first = m.body(root).id
+        last = first
+        while last + 1 < m.nbody and self._is_in_subtree(last + 1, first):
+            last += 1
+        if any(self._is_in_subtree(b, first) for b in range(last + 1, m.nbody)):
+            return None
+        return slice(first, last + 1)
+
+    def _is_in_subtree(self, body: int, root: int) -> bool:
+        parent = self.model.body_parentid
+        while body > 0:
+            if body == root:
+                return True
+            body = parent[body]
+        return False
 
     def _init_skin(self) -> None:
         m, spec = self.model, self.spec
         self.skin_body_ids = np.zeros(0, dtype=int)
+        self._rigid_nodes: Optional[np.ndarray] = None   # merged nodes (no body): rigid skin
         if not spec.skin_node_prefix or self.config.link != 'soft':
             return
         self.skin_frame_id = m.body(spec.skin_frame_body).id
@@ -318,6 +349,10 @@ class ArmWorld:
         # rest positions x_i^o in the link frame (Eq. 1): the node bodies' positions in the model
         self.skin_rest = (merged.copy() if merged is not None
                           else m.body_pos[self.skin_body_ids].copy())
+        if merged is not None:      # the link body's own geoms: where a rigid contact lands
+            self._rigid_nodes = np.ones(len(merged), dtype=bool)
+            self._rigid_nodes[self._skin_rows] = False
+            self._link_geom_mask = m.geom_bodyid == self.skin_frame_id
 
     def _init_patches(self) -> None:
         m = self.model
@@ -479,7 +514,11 @@ class ArmWorld:
         return con.pos[:ncon][keep], forces, np.where(in2, g2, g1), np.where(in2, g1, g2)
 
     def contact_force_magnitude(self) -> float:
-        """Magnitude of the total contact force on the arm (N)."""
+        """Magnitude of the total contact force on the arm (N); the protective stop checks it
+        at every physics step."""
+        if self._arm_cfrc is not None:
+            f = self.data.cfrc_ext[self._arm_cfrc, 3:].sum(axis=0)
+            return math.sqrt(float(f @ f))
         forces = self._arm_contact_arrays()[1]
         return float(np.linalg.norm(forces.sum(axis=0))) if len(forces) else 0.0
 
@@ -495,6 +534,25 @@ class ArmWorld:
         if weights.sum() <= 0.0:
             return total, positions.mean(axis=0)
         return total, (positions * weights[:, None]).sum(axis=0) / weights.sum()
+
+    def contacts_outside_soft_skin(self) -> int:
+        """Contacts on the TacLink where its skin is not simulated: on the link body's own
+        geoms (bone, mounts) nearest to a node merged into the link (``skin_merge_inactive``).
+        There the skin is missing and the contact rigid: a press inside the region reaches
+        the bone only through the soft nodes. 0 for the full skin and the other models."""
+        if self._rigid_nodes is None or self.data.ncon == 0:
+            return 0
+        _, _, arm, _ = self._arm_contact_arrays()
+        on_link = self._link_geom_mask[arm]
+        if not on_link.any():
+            return 0
+        d = self.data
+        positions = self._arm_contact_arrays()[0][on_link]
+        frame = self.skin_frame_id
+        local = (positions - d.xpos[frame]) @ d.xmat[frame].reshape(3, 3)
+        nearest = np.argmin(((local[:, None, :] - self.skin_rest[None]) ** 2).sum(axis=2),
+                            axis=1)
+        return int(self._rigid_nodes[nearest].sum())
 
     def gauge_force(self) -> np.ndarray:
         """Force on the gauge fixture (world frame), tared: contact forces only."""

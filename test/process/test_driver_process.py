@@ -123,6 +123,9 @@ def test_bad_commands_are_refused_and_counted(procs):
         assert status.level == status.WARN
         assert int(values['accepted']) == 0
         assert states[-1].position == pytest.approx(q0, abs=1e-6)   # nothing moved
+        values, status = _diag_values(diags, 'arm_driver: skin region')   # the default
+        assert values['skin_region'] == 'gauge' and int(values['soft_nodes']) == 130
+        assert int(values['contacts_outside']) == 0 and status.level == status.OK
     assert driver.poll() is None
     assert 'refused' in procs.log(driver)
 

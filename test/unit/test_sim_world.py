@@ -184,3 +184,66 @@ def test_unknown_scenario_and_link_are_refused():
     world = ArmWorld(WorldConfig(link='stiff'))
     with pytest.raises(ValueError, match='expected 6'):
         world.command_velocity([0.0, 0.0])
+
+
+def _press_into_fixture(world, forward=120, steps=500):
+    """Joint 1 at 0.4 rad/s into the gauge fixture from just before it for ``forward`` steps,
+    then back a little; the contacts counted outside the soft skin, and the peak gauge force."""
+    from tactile_arm.sim.mjcf_gen import FIXTURE_OFFSET_RAD
+    q = world.joint_positions()
+    q[0] = FIXTURE_OFFSET_RAD - 0.005
+    world.set_joint_positions(q)
+    outside, peak = 0, 0.0
+    for k in range(steps):
+        if k % 2 == 0:
+            world.command_velocity([0.4 if k < forward else -0.1, 0, 0, 0, 0, 0])
+        world.step()
+        outside += world.contacts_outside_soft_skin()
+        peak = max(peak, float(np.linalg.norm(world.gauge_force())))
+    return outside, peak
+
+
+def test_a_contact_where_the_skin_is_merged_into_the_link_is_counted():
+    from tactile_arm.sim.world import GAUGE_SKIN_REGION
+    config = WorldConfig(skin_active_region=GAUGE_SKIN_REGION, skin_merge_inactive=True)
+    outside, peak = _press_into_fixture(ArmWorld(config))   # the fixture meets the soft region
+    assert outside == 0 and peak > 1.0
+    back = ArmWorld(config)                      # the link turned half a turn about its axis:
+    q = back.joint_positions()                   # the fixture meets the merged nodes' side
+    q[5] += np.pi
+    back.set_joint_positions(q)
+    outside, peak = _press_into_fixture(back, forward=300, steps=700)   # to the bone: 6 cm
+    assert outside > 0 and peak > 0.0
+    full = ArmWorld(WorldConfig())               # the full skin has no such place
+    full.set_joint_positions(q)
+    assert _press_into_fixture(full, forward=300, steps=700)[0] == 0
+
+
+@pytest.mark.parametrize('config', [
+    WorldConfig(), WorldConfig(link='stiff'),
+    WorldConfig(skin_active_region=(3, 13, 5, 18), skin_merge_inactive=True)],
+    ids=['soft', 'stiff', 'soft merged'])
+def test_the_protective_stops_contact_force_is_the_sum_over_the_contacts(config):
+    """contact_force_magnitude() reads MuJoCo's cfrc_ext of the arm's bodies (the fixture's
+    force sensor makes MuJoCo compute it); it is the sum of the contact arrays' forces."""
+    world = ArmWorld(config)
+    assert world._arm_cfrc is not None
+    from tactile_arm.sim.mjcf_gen import FIXTURE_OFFSET_RAD
+    q = world.joint_positions()
+    q[0] = FIXTURE_OFFSET_RAD - 0.005
+    world.set_joint_positions(q)
+    peak = 0.0
+    for k in range(400):
+        if k % 2 == 0:
+            world.command_velocity([0.4 if k < 150 else -0.1, 0, 0, 0, 0, 0])
+        world.step()
+        forces = world._arm_contact_arrays()[1]
+        summed = float(np.linalg.norm(forces.sum(axis=0))) if len(forces) else 0.0
+        assert world.contact_force_magnitude() == pytest.approx(summed, rel=1e-9, abs=1e-9)
+        peak = max(peak, summed)
+    assert peak > 1.0
+
+
+def test_a_model_without_a_force_sensor_sums_the_contact_arrays():
+    world = ArmWorld(WorldConfig(scenario='whole_arm_4dof'))
+    assert world._arm_cfrc is None and world.contact_force_magnitude() == 0.0
