@@ -195,8 +195,13 @@ class MarkerRenderer:
         # one pass over the new stamps (+) and the old ones they replace (-)
         sign = np.concatenate([np.ones(int(add.sum()), np.float32),
                                -np.ones(int(remove.sum()), np.float32)])
-        np.add.at(self._acc, *self._stamp_weights(
-            np.concatenate([markers[add], self._drawn[remove]]), sign))
+        index, weight = self._stamp_weights(
+            np.concatenate([markers[add], self._drawn[remove]]), sign)
+        if index.size:
+            # summed per pixel over the span they touch: np.add.at takes its slow unbuffered
+            # path for float32 weights into the float64 sum (8-30x slower here)
+            lo, hi = int(index.min()), int(index.max()) + 1
+            self._acc[lo:hi] += np.bincount(index - lo, weights=weight, minlength=hi - lo)
         self._drawn[add] = markers[add]
         self._drawn_visible = visible.copy()
         self._updates += 1
