@@ -51,6 +51,7 @@ from tactile_arm.ros import raw_inputs, raw_outputs
 from tactile_arm.ros.conversions import to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
+from tactile_arm.ros.polled import PolledSubscription
 from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, SENSOR, STREAM
 from tactile_arm.sim.driver_config import CONTROL_RATE_HZ
 
@@ -60,6 +61,7 @@ HOLD_LOG_THROTTLE_S = 10.0
 ENGAGED = ('reactive', 'stopped')
 CONTACT_FRAMES = ('', 'world')
 LATENCY_SAMPLES = 100_000         # sensing-to-command latencies kept for the percentiles
+TORQUES_PER_STATE = 100           # /joint_torques taken at most at one joint state (its depth)
 
 
 class AdmittanceController(Node):
@@ -105,8 +107,10 @@ class AdmittanceController(Node):
             WrenchStamped, '/contact/wrench', self.contact_wrench_callback, STREAM)
         self.point_sub = self.create_subscription(
             PointStamped, '/contact/point', self.contact_point_callback, STREAM)
-        self.torque_sub = self.create_subscription(
-            JointState, '/joint_torques', self.joint_torques_callback, SENSOR, raw=True)
+        # read at each joint state, only for the tau-observer: no callback for each of the
+        # 500 a second torque_sensors publishes (ros/polled.py)
+        self.torque_poll = PolledSubscription(self, JointState, '/joint_torques', SENSOR,
+                                              'joint_torques')
         self.clear_srv = self.create_service(Trigger, '~/clear', self.clear_callback)
         self.diag_timer = self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -117,6 +121,10 @@ class AdmittanceController(Node):
             f'{p["contact_source"]}, M={list(p["inertia"])}, C={list(p["damping"])}, '
             f'eps_c={p["eps_c"]:g} N')
 
+    def destroy_node(self) -> None:
+        self.torque_poll.destroy()
+        super().destroy_node()
+
     # --- parameters --------------------------------------------------------------------------
     def parameters_changed(self, changed: Dict[str, Any]) -> None:
         if 'diagnostics_period_s' in changed:
@@ -125,6 +133,8 @@ class AdmittanceController(Node):
             self.diag_timer = self.create_timer(
                 self.params['diagnostics_period_s'], self.publish_diagnostics,
                 clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if 'contact_source' in changed:
+            self.torque_poll.take()     # what waited meanwhile is not a fresh reading
         if changed.keys() - {'diagnostics_period_s', 'joint_states_per_command'}:
             self.controller.configure(controller_config(self.params))
             self.get_logger().warn(f'parameters changed ({", ".join(sorted(changed))}): the '
@@ -163,6 +173,9 @@ class AdmittanceController(Node):
         self._last_stamp = stamp
         self.counts['joint_states'] += 1
         effort = msg.effort[idx] if len(msg.effort) == n else None
+        if self.params['contact_source'] == 'observer':
+            for torques in self.torque_poll.take(TORQUES_PER_STATE):
+                self.joint_torques_callback(torques)
         reason = self.controller.joint_state(raw_inputs.seconds(msg.sec, msg.nanosec),
                                              msg.position[idx], msg.velocity[idx], effort)
         if reason == 'time_reset':
@@ -220,8 +233,7 @@ class AdmittanceController(Node):
             self.reject(f'contact_point_{reason}', '/contact/point with NaN or Inf refused')
 
     def joint_torques_callback(self, buffer: bytes) -> None:
-        if self.params['contact_source'] != 'observer':
-            return      # only the tau-observer uses them
+        """A /joint_torques reading, taken at a joint state (tau-observer only)."""
         try:
             msg = self._joint_torque_reader.read(buffer)
         except raw_inputs.CdrError as exc:

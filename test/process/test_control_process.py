@@ -284,3 +284,44 @@ def test_interactive_teleop_jogs_stops_and_quits_from_a_terminal(procs):
             assert 'no /contact/wrench yet' in output.decode(errors='replace')
     finally:
         os.close(master)
+
+
+def test_the_tau_observer_reads_the_joint_torques_at_each_joint_state(procs):
+    """contact_source:=observer takes /joint_torques (polled at each joint state, no callback
+    per reading) while they come and falls back to the joint states' effort when they stop."""
+    names = ['shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint', 'wrist_1_joint',
+             'wrist_2_joint', 'wrist_3_joint']
+    node = _start(procs, 'admittance_controller', 'link:=stiff', 'contact_source:=observer',
+                  'diagnostics_period_s:=0.2')
+    with GraphProbe() as probe:
+        diags = probe.collect(DiagnosticArray, '/diagnostics')
+        states = probe.publisher(JointState, '/joint_states')
+        torques = probe.publisher(JointState, '/joint_torques')
+
+        def source():
+            for msg in reversed(diags):
+                for st in msg.status:
+                    if st.name == 'admittance_controller: control':
+                        return {kv.key: kv.value for kv in st.values}.get(
+                            'observer_torque_source')
+            return None
+
+        def publish(with_torques, seconds):
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                stamp = probe.node.get_clock().now().to_msg()
+                msg = JointState(name=names, position=[0.0] * 6, velocity=[0.0] * 6,
+                                 effort=[0.0] * 6)
+                msg.header.stamp = stamp
+                if with_torques:
+                    torques.publish(msg)
+                states.publish(msg)
+                probe.spin_for(0.004)
+
+        assert probe.spin_until(lambda: states.get_subscription_count() > 0
+                                and torques.get_subscription_count() > 0, UP), procs.log(node)
+        publish(True, 3.0)
+        assert source() == 'joint_torques', procs.log(node)
+        publish(False, 3.0)
+        assert source() == 'joint_states', procs.log(node)
+    assert node.poll() is None
