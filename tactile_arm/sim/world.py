@@ -542,14 +542,13 @@ class ArmWorld:
         the bone only through the soft nodes. 0 for the full skin and the other models."""
         if self._rigid_nodes is None or self.data.ncon == 0:
             return 0
-        _, _, arm, _ = self._arm_contact_arrays()
+        positions, _, arm, _ = self._arm_contact_arrays()
         on_link = self._link_geom_mask[arm]
         if not on_link.any():
             return 0
         d = self.data
-        positions = self._arm_contact_arrays()[0][on_link]
         frame = self.skin_frame_id
-        local = (positions - d.xpos[frame]) @ d.xmat[frame].reshape(3, 3)
+        local = (positions[on_link] - d.xpos[frame]) @ d.xmat[frame].reshape(3, 3)
         nearest = np.argmin(((local[:, None, :] - self.skin_rest[None]) ** 2).sum(axis=2),
                             axis=1)
         return int(self._rigid_nodes[nearest].sum())
