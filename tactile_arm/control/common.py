@@ -166,8 +166,14 @@ def first_non_finite(**values) -> Optional[str]:
     for value in values.values():
         if value is None:
             continue
-        # (the ndarray method: a third of np.sum's cost on the controller's small vectors)
-        total += float(value.sum()) if isinstance(value, np.ndarray) else float(np.sum(value))
+        # (the ndarray method: a third of np.sum's cost on the controller's small vectors; a
+        # number as it is: np.sum of a float costs about 5 us)
+        if isinstance(value, np.ndarray):
+            total += float(value.sum())
+        elif isinstance(value, (float, int)):
+            total += float(value)
+        else:
+            total += float(np.sum(value))
     if math.isfinite(total):  # fast path: NaN and inf propagate through the sum
         return None
     for name, value in values.items():

@@ -234,7 +234,7 @@ class CollisionController:
         q = np.asarray(q, dtype=float).reshape(self.n)
         qd = np.asarray(qd, dtype=float).reshape(self.n)
         self._t = float(t)
-        if not _finite(q, qd, [t]):
+        if not (math.isfinite(self._t) and _finite(q, qd)):
             self._state_ok = False
             return 'non_finite'
         self._q, self._qd, self._state_ok = q, qd, True
