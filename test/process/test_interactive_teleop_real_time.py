@@ -77,9 +77,15 @@ def test_keys_jog_into_the_gauge_the_controller_backs_off_and_the_status_shows_t
 
             def shown(pattern: str):
                 return lambda: pattern in drain()
-            # every node up: the operator's commands pass, the estimate flows
-            assert probe.spin_until(lambda: modes and modes[-1] == 'pass_through'
-                                    and 'controller: pass_through' in drain(), UP), \
+            # every node up: the operator's commands pass, the estimate flows, and the teleop
+            # receives it (its status line shows a force: discovery takes seconds under load)
+
+            def ready() -> bool:
+                text = drain()
+                return bool(modes and modes[-1] == 'pass_through'
+                            and 'controller: pass_through' in text
+                            and FORCE.search(text) is not None)
+            assert probe.spin_until(ready, UP), \
                 (modes, drain()[-2000:], procs.log(graph)[-3000:])
             os.write(master, b'd')            # jog joint 1 toward the gauge (+0.2 rad/s)
             assert probe.spin_until(lambda: 'reactive' in modes, 30.0), \
