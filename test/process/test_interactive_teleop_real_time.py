@@ -58,11 +58,13 @@ def test_keys_jog_into_the_gauge_the_controller_backs_off_and_the_status_shows_t
         with GraphProbe() as probe:
             # light on the 2 cores: the 500 Hz streams serialized, a few fields read
             modes, gauge, states = [], [0.0], []
+            gauge_samples = [0]
             reader = raw_inputs.JointStateReader()
 
             def on_gauge(data: bytes) -> None:
                 fx, fy, fz = struct.unpack_from('<3d', data, len(data) - 48)
                 gauge[0] = max(gauge[0], (fx * fx + fy * fy + fz * fz) ** 0.5)
+                gauge_samples[0] += 1
 
             def on_state(data: bytes) -> None:
                 f = reader.read(data)
@@ -77,12 +79,15 @@ def test_keys_jog_into_the_gauge_the_controller_backs_off_and_the_status_shows_t
 
             def shown(pattern: str):
                 return lambda: pattern in drain()
-            # every node up: the operator's commands pass, the estimate flows, and the teleop
-            # receives it (its status line shows a force: discovery takes seconds under load)
+            # every node up: the operator's commands pass, the estimate flows, the teleop
+            # receives it (its status line shows a force) and this probe the gauge and the
+            # joint states (best-effort readers miss what comes before they match, and
+            # discovery takes seconds under load)
 
             def ready() -> bool:
                 text = drain()
-                return bool(modes and modes[-1] == 'pass_through'
+                return bool(modes and modes[-1] == 'pass_through' and gauge_samples[0]
+                            and states
                             and 'controller: pass_through' in text
                             and FORCE.search(text) is not None)
             assert probe.spin_until(ready, UP), \
