@@ -29,3 +29,4 @@ admittance_controller:
     joint_states_per_command: 1     # [1, 100] a command per 500 Hz joint state
     operator_timeout_s: 0.1         # [0.001, 10] sim s
     diagnostics_period_s: 1.0       # [0.1, 10] wall s
+    thread_priority: 50             # [0, 99] SCHED_FIFO of its threads; 0: the normal scheduler

@@ -38,3 +38,4 @@ admittance_controller:
     joint_states_per_command: 1     # a command per 500 Hz joint state (the batch: 500 Hz)
     operator_timeout_s: 0.1
     diagnostics_period_s: 1.0
+    thread_priority: 50             # [0, 99] SCHED_FIFO of its threads; 0: the normal scheduler

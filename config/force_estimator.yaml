@@ -10,6 +10,7 @@ force_estimator:
     use_acceleration: true          # M qdd in the model torques (false: quasi-static)
     acceleration_filter_s: 0.0      # [0, 1] low-pass of the differentiated velocities
     diagnostics_period_s: 1.0       # [0.1, 10]
+    thread_priority: 50             # [0, 99] SCHED_FIFO of its threads; 0: the normal scheduler
     taxel_patches: upper_arm,forearm
     taxel_noise_threshold: 20.0     # counts: 5 x the skin's noise std
     taxel_min_peak_intensity: 40.0  # counts

@@ -14,3 +14,4 @@ taclink_camera:
     reuse_tolerance_m: 5.0e-05          # [0, 0.001] re-stamp markers that moved more (0: all)
     max_node_displacement_m: 0.04       # [0.001, 0.5] |d_i| beyond this: cloud refused
     diagnostics_period_s: 1.0           # [0.1, 10]
+    thread_priority: 50                 # [0, 99] SCHED_FIFO of its threads; 0: the normal scheduler

@@ -14,3 +14,4 @@ taxel_skin:
     seed: 0                         # patch i uses seed + i
     max_input_age_s: 0.05           # [0.001, 10] older contacts give no image
     diagnostics_period_s: 1.0       # [0.1, 10]
+    thread_priority: 50             # [0, 99] SCHED_FIFO of its threads; 0: the normal scheduler

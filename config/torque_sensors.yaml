@@ -8,3 +8,4 @@ torque_sensors:
     noise_std_v: 0.001              # [0, 1] V rms on the photo-interrupter output
     seed: 1                         # joint i uses seed + i (the calibration used 0)
     diagnostics_period_s: 1.0       # [0.1, 10]
+    thread_priority: 50             # [0, 99] SCHED_FIFO of its threads; 0: the normal scheduler

@@ -10,6 +10,7 @@ launch:
 - arg: {name: link, default: soft}
 - arg: {name: mode, default: realtime}
 - arg: {name: use_sim_time, default: 'false'}   # true: sim time + /clock (slowed, lockstep)
+- arg: {name: thread_priority, default: '50'}   # SCHED_FIFO of the sensing-to-command chain (docs/architecture.md); 0: normal
 - arg: {name: strategy, default: reactive}
 - arg: {name: contact_source, default: estimate}
 - arg: {name: contact_wrench, default: /contact/wrench}
@@ -34,6 +35,7 @@ launch:
     if: $(var sensing)
     param:
     - {from: $(find-pkg-share tactile_arm)/config/taclink_camera.yaml}
+    - {name: thread_priority, value: $(var thread_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: tactile_arm
@@ -42,6 +44,7 @@ launch:
     if: $(var sensing)
     param:
     - {from: $(find-pkg-share tactile_arm)/config/force_estimator.yaml}
+    - {name: thread_priority, value: $(var thread_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
     - {name: sources, value: taclink}
     - {name: model, value: ur5e_taclink}
@@ -52,6 +55,7 @@ launch:
     name: admittance_controller
     param:
     - {from: $(find-pkg-share tactile_arm)/config/admittance_controller.yaml}
+    - {name: thread_priority, value: $(var thread_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
     - {name: link, value: $(var link)}
     - {name: strategy, value: $(var strategy)}

@@ -6,6 +6,7 @@
 launch:
 - arg: {name: mode, default: realtime}
 - arg: {name: use_sim_time, default: 'false'}   # true: sim time + /clock (slowed, lockstep)
+- arg: {name: thread_priority, default: '0'}   # no controller, no loop to protect: the normal scheduler (50: SCHED_FIFO)
 - node:
     pkg: tactile_arm
     exec: arm_driver
@@ -21,6 +22,7 @@ launch:
     name: taxel_skin
     param:
     - {from: $(find-pkg-share tactile_arm)/config/taxel_skin.yaml}
+    - {name: thread_priority, value: $(var thread_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: tactile_arm
@@ -28,6 +30,7 @@ launch:
     name: torque_sensors
     param:
     - {from: $(find-pkg-share tactile_arm)/config/torque_sensors.yaml}
+    - {name: thread_priority, value: $(var thread_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: tactile_arm
@@ -35,4 +38,5 @@ launch:
     name: force_estimator
     param:
     - {from: $(find-pkg-share tactile_arm)/config/force_estimator.yaml}
+    - {name: thread_priority, value: $(var thread_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}

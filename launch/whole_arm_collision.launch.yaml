@@ -13,6 +13,7 @@
 launch:
 - arg: {name: mode, default: realtime}
 - arg: {name: use_sim_time, default: 'false'}   # true: sim time + /clock (slowed, lockstep)
+- arg: {name: thread_priority, default: '50'}   # SCHED_FIFO of the sensing-to-command chain (docs/architecture.md); 0: normal
 - arg: {name: strategy, default: reactive}
 - arg: {name: start_positions, default: ''}
 - arg: {name: teleop, default: 'false'}
@@ -33,6 +34,7 @@ launch:
     name: taxel_skin
     param:
     - {from: $(find-pkg-share tactile_arm)/config/taxel_skin.yaml}
+    - {name: thread_priority, value: $(var thread_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: tactile_arm
@@ -40,6 +42,7 @@ launch:
     name: torque_sensors
     param:
     - {from: $(find-pkg-share tactile_arm)/config/torque_sensors.yaml}
+    - {name: thread_priority, value: $(var thread_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: tactile_arm
@@ -47,6 +50,7 @@ launch:
     name: force_estimator
     param:
     - {from: $(find-pkg-share tactile_arm)/config/force_estimator.yaml}
+    - {name: thread_priority, value: $(var thread_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
     - {name: sources, value: taxel}
     - {name: model, value: whole_arm_4dof_obstacle}
@@ -58,6 +62,7 @@ launch:
     name: admittance_controller
     param:
     - {from: $(find-pkg-share tactile_arm)/config/admittance_controller_whole_arm.yaml}
+    - {name: thread_priority, value: $(var thread_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
     - {name: strategy, value: $(var strategy)}
 - node:

@@ -19,6 +19,7 @@ from tactile_arm.control.fail_safe import WatchdogConfig
 from tactile_arm.control.strategies import STRATEGY_NAMES
 from tactile_arm.control.teleop_profiles import constant_speed, load_profile, VelocityProfile
 from tactile_arm.params import ParamSpec
+from tactile_arm.scheduling import thread_priority_spec
 from tactile_arm.resources import share_dir
 from tactile_arm.sim.world import SCENARIOS
 
@@ -89,6 +90,7 @@ ADMITTANCE_CONTROLLER_PARAMS = (
               min_value=0.001, max_value=10.0),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics (wall s)',
               min_value=0.1, max_value=10.0),
+    thread_priority_spec(),
 )
 
 

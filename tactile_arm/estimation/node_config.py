@@ -13,6 +13,7 @@ from tactile_arm.estimation.acceleration import AccelerationConfig
 from tactile_arm.estimation.force_vector import ForceVectorConfig
 from tactile_arm.estimation.taxel_path import TaxelPathConfig, UNOBSERVABLE_FILLS
 from tactile_arm.params import ParamSpec
+from tactile_arm.scheduling import thread_priority_spec
 from tactile_arm.sim.whole_arm_gen import JOINTS
 from tactile_arm.skin.node_config import DEFAULT_PATCHES, split_names
 from tactile_arm.skin.segmentation import WatershedConfig
@@ -41,6 +42,7 @@ FORCE_ESTIMATOR_PARAMS = (
               min_value=0.0, max_value=1.0, read_only=True),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics (sim time)',
               min_value=0.1, max_value=10.0, read_only=True),
+    thread_priority_spec(),
     # --- taxel path (paper 000) -----------------------------------------------------------
     ParamSpec('taxel_patches', DEFAULT_PATCHES,
               'Comma-separated patches whose /skin/<patch>/taxels images are read',

@@ -51,8 +51,9 @@ from tactile_arm.ros import raw_inputs, raw_outputs
 from tactile_arm.ros.conversions import to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.polled import PolledSubscription
+from tactile_arm.ros.polled import newest_waiting, PolledSubscription
 from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, SENSOR, STREAM
+from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.sim.driver_config import CONTROL_RATE_HZ
 
 COMMAND_TOPIC = '/joint_velocity_controller/commands'
@@ -61,6 +62,8 @@ HOLD_LOG_THROTTLE_S = 10.0
 ENGAGED = ('reactive', 'stopped')
 CONTACT_FRAMES = ('', 'world')
 LATENCY_SAMPLES = 100_000         # sensing-to-command latencies kept for the percentiles
+STATES_WAITING_MAX = 100          # newer joint states looked at behind one (the SENSOR depth)
+COMMAND_NOW = 1 << 30             # the next joint state gets a command
 TORQUES_PER_STATE = 100           # /joint_torques taken at most at one joint state (its depth)
 
 
@@ -72,13 +75,14 @@ class AdmittanceController(Node):
         self.params = declare(self, ADMITTANCE_CONTROLLER_PARAMS,
                               on_change=self.parameters_changed, check=check_controller_params)
         p = self.params
+        self.scheduling = apply_thread_priority(self, p['thread_priority'])
         self.kinematics = ArmKinematics.for_scenario(p['scenario'], p['link'], p['contact_body'])
         self.controller = CollisionController(controller_config(p), self.kinematics)
         self.joint_names = list(self.kinematics.joints)
         self.counts = diag.Counts()
         self._index_cache: Dict[Tuple[str, ...], Optional[List[int]]] = {}
         self._last_stamp = None
-        self._states = 0
+        self._since_command = COMMAND_NOW     # joint states since the last command
         self._last_command: Optional[bytes] = None
         self.command_msg = raw_outputs.Float64ArrayTemplate(len(self.joint_names))
         self.commanded_msg = raw_outputs.JointStateTemplate(self.joint_names,
@@ -156,6 +160,11 @@ class AdmittanceController(Node):
         return self._index_cache[key]
 
     def joint_states_callback(self, buffer: bytes) -> None:
+        # behind (a stall of the machine): step on the newest state waiting, not on each of
+        # the old ones before it (ros2_control's read takes the latest state); counted
+        buffer, skipped = newest_waiting(self.joint_state_sub, buffer, STATES_WAITING_MAX)
+        if skipped:
+            self.counts['joint_states_passed_over'] += skipped
         try:
             msg = self._joint_state_reader.read(buffer)
         except raw_inputs.CdrError as exc:
@@ -179,7 +188,7 @@ class AdmittanceController(Node):
         reason = self.controller.joint_state(raw_inputs.seconds(msg.sec, msg.nanosec),
                                              msg.position[idx], msg.velocity[idx], effort)
         if reason == 'time_reset':
-            self._states = 0
+            self._since_command = COMMAND_NOW
             self.get_logger().warn('joint state time went backwards (world reset?): the '
                                    'controller restarts')
         elif reason is not None:
@@ -190,9 +199,11 @@ class AdmittanceController(Node):
                 self.command_pub.publish(self._last_command)
                 return
         else:
-            self._states += 1
-            if (self._states - 1) % self.params['joint_states_per_command']:
+            # the states passed over count toward joint_states_per_command
+            self._since_command += 1 + skipped
+            if self._since_command < self.params['joint_states_per_command']:
                 return
+            self._since_command = 0
         try:
             self.control_step(stamp)
         except RCLError:
@@ -215,7 +226,7 @@ class AdmittanceController(Node):
         f = msg.wrench.force
         reason = self.controller.contact_estimate((f.x, f.y, f.z), time.monotonic())
         if reason is not None:
-            self.reject(f'contact_{reason}', f'/contact/wrench with NaN or Inf refused (not a '
+            self.reject(f'contact_{reason}', '/contact/wrench with NaN or Inf refused (not a '
                         'sign of life for the fail-safe)')
         else:
             self.counts['contact_estimates'] += 1
@@ -323,7 +334,7 @@ class AdmittanceController(Node):
             contact_level, contact_msg = diag.OK, 'ok'
         refused = sum(v for k, v in c.items() if k.startswith(('joint_states_', 'operator_',
                                                                'joint_torques_'))
-                      and k != 'joint_states')
+                      and k not in ('joint_states', 'joint_states_passed_over'))
         tau_c = step.external_torque if step is not None else [0.0]
         qd_d = step.joint_velocity if step is not None else [0.0]
         age = wd.age(t)
@@ -350,6 +361,8 @@ class AdmittanceController(Node):
             diag.status('admittance_controller: inputs', diag.WARN if refused else diag.OK,
                         f'{refused} refused inputs' if refused else 'ok',
                         {'joint_states': c['joint_states'],
+                         # newer states were waiting: stepped on the newest (behind)
+                         'joint_states_passed_over': c['joint_states_passed_over'],
                          'joint_states_refused': c['joint_states_wrong_joints']
                          + c['joint_states_non_finite'] + c['joint_states_malformed'],
                          'operator_age_ms': (1e3 * ctl.operator_age()
@@ -360,6 +373,7 @@ class AdmittanceController(Node):
                          + c['joint_torques_non_finite'] + c['joint_torques_wrong_length']
                          + c['joint_torques_malformed']}),
             self.latency_status(),
+            scheduling_status(self.get_name(), self.scheduling),
         ]
         self.diag_pub.publish(diag.array(to_time(t), statuses))
 

@@ -43,6 +43,7 @@ from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import PolledSubscription
 from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, STREAM
+from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.sim.driver_config import (
     ARM_DRIVER_PARAMS, check_driver_params, start_positions, steps_per, world_config)
 from tactile_arm.sim.velocity_loop import ProtectiveStopConfig
@@ -82,6 +83,7 @@ class ArmDriver(Node):
         super().__init__('arm_driver', **node_options)
         self.params = declare(self, ARM_DRIVER_PARAMS, on_change=self.parameters_changed,
                               check=check_driver_params)
+        self.scheduling = apply_thread_priority(self, self.params['thread_priority'])
         self.world = ArmWorld(world_config(self.params))
         self.start_q = start_positions(self.params)     # None: the model's start pose
         if self.start_q is not None:
@@ -430,6 +432,7 @@ class ArmDriver(Node):
                 f'{outside} contacts outside them',
                 {'skin_region': self.params['skin_region'],
                  'soft_nodes': len(self.world.skin_body_ids), 'contacts_outside': outside}))
+        statuses.append(scheduling_status(self.get_name(), self.scheduling))
         self.diag_pub.publish(diag.array(stamp, statuses))
 
     def _lateness_figures(self) -> Dict[str, float]:

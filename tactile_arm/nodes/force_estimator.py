@@ -54,6 +54,7 @@ from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import PolledSubscription, take_waiting
 from tactile_arm.ros.qos import SENSOR, STREAM
+from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.ros.raw_inputs import (
     CdrError, JointStateReader, nanoseconds, RawJointStates, seconds)
 from tactile_arm.skin.node_config import split_names
@@ -460,6 +461,7 @@ class ForceEstimator(Node):
         super().__init__('force_estimator', **node_options)
         self.params = declare(self, FORCE_ESTIMATOR_PARAMS, on_change=self.parameters_changed,
                               check=check_values)       # e.g. min peak below the threshold
+        self.scheduling = apply_thread_priority(self, self.params['thread_priority'])
         self.source_names = sources(self.params)                   # ValueError: refused
         joints = split_names(self.params['joints'], 'joints')
         patches = split_names(self.params['taxel_patches'], 'taxel_patches') \
@@ -594,6 +596,7 @@ class ForceEstimator(Node):
                                 {k: c[k] for k in keys})]
         for source in self.sources:
             statuses.extend(source.diagnostics())
+        statuses.append(scheduling_status(self.get_name(), self.scheduling))
         self.diag_pub.publish(diag.array(self.get_clock().now().to_msg(), statuses))
 
 

@@ -33,7 +33,9 @@ from tactile_arm.ros import raw_inputs, raw_outputs
 from tactile_arm.ros.conversions import read_point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
+from tactile_arm.ros.polled import newest_waiting
 from tactile_arm.ros.qos import SENSOR, STREAM
+from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.taclink.camera import CameraIntrinsics, taclink_cameras
 from tactile_arm.taclink.geometry import BarrelGeometry
 from tactile_arm.taclink.node_config import (
@@ -42,6 +44,7 @@ from tactile_arm.taclink.renderer import ENCODING, TacLinkRenderer
 
 NODES_TOPIC = '/sim/taclink/nodes'
 WARN_THROTTLE_S = 2.0
+CLOUDS_WAITING_MAX = 100          # newer skin states looked at behind one (the SENSOR depth)
 REFUSALS = ('malformed', 'wrong_fields', 'wrong_frame', 'wrong_count', 'non_finite',
             'implausible')
 
@@ -52,6 +55,7 @@ class TacLinkCamera(Node):
     def __init__(self, **node_options) -> None:
         super().__init__('taclink_camera', **node_options)
         self.params = declare(self, TACLINK_CAMERA_PARAMS, on_change=self.parameters_changed)
+        self.scheduling = apply_thread_priority(self, self.params['thread_priority'])
         self.geometry = BarrelGeometry()
         self.rest_positions = self.geometry.node_rest_positions()
         self.intrinsics = camera_intrinsics(self.params, share_dir() / 'config')
@@ -95,7 +99,11 @@ class TacLinkCamera(Node):
 
     # --- input -------------------------------------------------------------------------------
     def nodes_callback(self, msg: PointCloud2) -> None:
-        self.counts['clouds_received'] += 1
+        # behind (a stall of the machine): render the newest skin state waiting and drop the
+        # frames before it, as a camera driver drops the frames it could not process; counted
+        msg, skipped = newest_waiting(self.nodes_sub, msg, CLOUDS_WAITING_MAX)
+        self.counts['clouds_received'] += 1 + skipped
+        self.counts['clouds_passed_over'] += skipped
         try:
             names, data = read_point_cloud(msg)
         except ValueError as exc:
@@ -141,13 +149,15 @@ class TacLinkCamera(Node):
         else:
             level, message = diag.OK, f'{frames / wall:.0f} frame pairs/s'
         values = {'frame_pairs': c['frame_pairs'], 'clouds_received': c['clouds_received'],
+                  'clouds_passed_over': c['clouds_passed_over'],
                   'refused': refused, 'frame_pairs_per_s': frames / wall,
                   'render_ms_mean': float(render.mean()) if render.size else 0.0,
                   'render_ms_max': float(render.max()) if render.size else 0.0,
                   'restamped_markers_mean': float(restamped.mean()) if restamped.size else 0.0}
         values.update({f'refused_{k}': c[f'refused_{k}'] for k in REFUSALS})
         status = diag.status('taclink_camera: images', level, message, values)
-        self.diag_pub.publish(diag.array(self.get_clock().now().to_msg(), [status]))
+        self.diag_pub.publish(diag.array(self.get_clock().now().to_msg(), [
+            status, scheduling_status(self.get_name(), self.scheduling)]))
 
 
 def camera_info_template(intrinsics: CameraIntrinsics, frame_id: str

@@ -32,6 +32,7 @@ from tactile_arm.ros.conversions import from_time, read_point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.qos import SENSOR, STREAM
+from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.skin.node_config import split_names, TAXEL_SKIN_PARAMS, taxel_array_config
 from tactile_arm.skin.surface import CylinderPatch, patch_placements, PatchSkin
 from tactile_arm.skin.taxel import TaxelArray
@@ -47,6 +48,7 @@ class TaxelSkin(Node):
     def __init__(self, **node_options) -> None:
         super().__init__('taxel_skin', **node_options)
         self.params = declare(self, TAXEL_SKIN_PARAMS, on_change=self.parameters_changed)
+        self.scheduling = apply_thread_priority(self, self.params['thread_priority'])
         self.patch_names = split_names(self.params['patches'])
         import mujoco
         model = mujoco.MjModel.from_xml_path(str(model_path(self.params['model'])))
@@ -155,7 +157,8 @@ class TaxelSkin(Node):
              'contacts_missing': c['contacts_missing'],
              'contacts_malformed': c['contacts_malformed'],
              'contacts_stale': c['contacts_stale'], **saturated})
-        self.diag_pub.publish(diag.array(self.get_clock().now().to_msg(), [status]))
+        self.diag_pub.publish(diag.array(self.get_clock().now().to_msg(), [
+            status, scheduling_status(self.get_name(), self.scheduling)]))
 
 
 def main(args=None) -> None:

@@ -25,6 +25,7 @@ from tactile_arm.ros.conversions import JointIndex
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.qos import for_rate, SENSOR, STREAM
+from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.sim.driver_config import CONTROL_RATE_HZ
 from tactile_arm.torque.node_config import calibration_path, sensor_array, TORQUE_SENSORS_PARAMS
 from tactile_arm.torque.vector_reader import VectorReader
@@ -38,6 +39,7 @@ class TorqueSensors(Node):
     def __init__(self, **node_options) -> None:
         super().__init__('torque_sensors', **node_options)
         self.params = declare(self, TORQUE_SENSORS_PARAMS)
+        self.scheduling = apply_thread_priority(self, self.params['thread_priority'])
         self.calibration_file = calibration_path(self.params)
         self.sensors = sensor_array(self.params, self.calibration_file)   # ValueError: refused
         self.reader = VectorReader(self.sensors)        # the same readings, one numpy pass
@@ -121,6 +123,7 @@ class TorqueSensors(Node):
                 {'saturated_now': now, 'saturated_readings': int(self.saturated[j]),
                  'range_Nm': sensor.range_nm,
                  'resolution_Nm': sensor.calibration.resolution_nm}))
+        statuses.append(scheduling_status(self.get_name(), self.scheduling))
         self.diag_pub.publish(diag.array(stamp, statuses))
 
 

@@ -1,16 +1,35 @@
 """The common ``main`` of every node (the demo_nodes_py pattern), with a clean refusal."""
 
+import signal
 from typing import Callable, List, Optional, Sequence
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from tactile_arm.ros.parameters import ParameterError
 
 CONFIG_ERROR = 2
+
+
+class _StopRequest:
+    """SIGINT / SIGTERM ask the spin loop to end between two callbacks (a second one interrupts
+    at once, for a node stuck outside its spin)."""
+
+    def __init__(self) -> None:
+        self.signal: Optional[int] = None
+
+    def __call__(self, signum, frame) -> None:
+        if self.signal is not None:
+            raise KeyboardInterrupt
+        self.signal = signum
+
+    def install(self) -> None:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self)
 
 
 def run_node(factory: Callable[[], Node], name: str,
@@ -31,7 +50,13 @@ def run_nodes(factories: Sequence[Callable[[], Node]], name: str,
     ``events_executor`` spins with rclpy's EventsExecutor (about half the CPU per callback),
     for the high-rate nodes.
     """
-    rclpy.init(args=args)
+    # Ctrl-C / SIGTERM end the spin loop between callbacks; then the nodes are destroyed and
+    # the context shut down. rclpy's own handlers shut the context down at once, under a
+    # callback that is still publishing (RCLError), and Python's KeyboardInterrupt lands inside
+    # a callback: the executor logged either as a FATAL exception with its traceback.
+    stop = _StopRequest()
+    stop.install()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     nodes: List[Node] = []
     try:
         for factory in factories:
@@ -40,21 +65,11 @@ def run_nodes(factories: Sequence[Callable[[], Node]], name: str,
             except (ParameterError, ValueError, FileNotFoundError) as exc:
                 rclpy.logging.get_logger(name).fatal(f'cannot start: {exc}')
                 return CONFIG_ERROR
-        if events_executor:
-            # EventsExecutor.spin() does not return on SIGINT/SIGTERM (rclpy 7.1); spinning in
-            # short slices lets the shutdown that rclpy's signal handler triggers end the loop.
-            executor = EventsExecutor()
-            for node in nodes:
-                executor.add_node(node)
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
-        elif len(nodes) == 1:
-            rclpy.spin(nodes[0])
-        else:
-            executor = rclpy.executors.SingleThreadedExecutor()
-            for node in nodes:
-                executor.add_node(node)
-            executor.spin()
+        executor = EventsExecutor() if events_executor else SingleThreadedExecutor()
+        for node in nodes:
+            executor.add_node(node)
+        while rclpy.ok() and stop.signal is None:     # short slices: the stop is seen
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (RCLError, RuntimeError):

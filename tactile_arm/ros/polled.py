@@ -10,7 +10,7 @@ executor: DDS keeps the messages in the subscription's history (its QoS depth), 
 :meth:`take` hands over what has arrived, oldest first, when the owner asks.
 """
 
-from typing import Any, List
+from typing import Any, List, Tuple
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -28,6 +28,20 @@ def take_waiting(subscription, limit: int) -> List[Any]:
             break
         taken.append(result[0])
     return taken
+
+
+def newest_waiting(subscription, first: Any, limit: int = 1000) -> Tuple[Any, int]:
+    """``first`` (a message the executor just handed to ``subscription``'s callback) or, when
+    newer ones already wait behind it, the newest of them; and how many were passed over.
+
+    A node that has fallen behind its input (a stall of the machine, a burst after it) then
+    works on the present instead of working through the past: ros2_control's update reads the
+    latest state, a camera driver drops the frames it could not process. The executor finds
+    nothing left for the passed-over messages' events and skips them."""
+    newer = take_waiting(subscription, limit)
+    if not newer:
+        return first, 0
+    return newer[-1], len(newer)
 
 
 class PolledSubscription:

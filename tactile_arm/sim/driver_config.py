@@ -4,6 +4,7 @@ import math
 from typing import Any, List, Mapping, Optional
 
 from tactile_arm.params import ParamSpec
+from tactile_arm.scheduling import thread_priority_spec
 from tactile_arm.sim.world import GAUGE_SKIN_REGION, SCENARIOS, WorldConfig
 
 CONTROL_RATE_HZ = 500.0   # the UR5e's RTDE interface: /joint_states and commands (the default)
@@ -68,6 +69,7 @@ ARM_DRIVER_PARAMS = (
               min_value=1.0, max_value=1000.0, read_only=True),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics (wall s)',
               min_value=0.1, max_value=10.0, read_only=True),
+    thread_priority_spec(0),
 )
 
 

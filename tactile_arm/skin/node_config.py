@@ -4,6 +4,7 @@ import dataclasses
 from typing import Any, Mapping, Tuple
 
 from tactile_arm.params import ParamSpec
+from tactile_arm.scheduling import thread_priority_spec
 from tactile_arm.skin.taxel import SPREAD_MODELS, TaxelArrayConfig
 
 DEFAULT_PATCHES = 'upper_arm,forearm'
@@ -34,6 +35,7 @@ TAXEL_SKIN_PARAMS = (
               min_value=0.001, max_value=10.0),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics (sim time)',
               min_value=0.1, max_value=10.0, read_only=True),
+    thread_priority_spec(),
 )
 
 

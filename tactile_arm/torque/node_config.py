@@ -4,6 +4,7 @@ import dataclasses
 from typing import Any, Mapping, Optional
 
 from tactile_arm.params import ParamSpec
+from tactile_arm.scheduling import thread_priority_spec
 from tactile_arm.sim.whole_arm_gen import JOINTS
 from tactile_arm.skin.node_config import split_names
 from tactile_arm.torque.calibration import read_calibration_yaml
@@ -24,6 +25,7 @@ TORQUE_SENSORS_PARAMS = (
               max_value=2 ** 31 - 1, read_only=True),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics (sim time)',
               min_value=0.1, max_value=10.0, read_only=True),
+    thread_priority_spec(),
 )
 
 

@@ -325,3 +325,58 @@ def test_the_tau_observer_reads_the_joint_torques_at_each_joint_state(procs):
         publish(False, 3.0)
         assert source() == 'joint_states', procs.log(node)
     assert node.poll() is None
+
+
+def test_behind_the_controller_steps_on_the_newest_joint_state_not_on_each_queued_one(procs):
+    """Frozen (SIGSTOP) while 100 joint states arrive, then let go: it answers the newest state
+    and passes over the older ones (counted), instead of working through them one by one."""
+    import signal
+    names = ['shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint', 'wrist_1_joint',
+             'wrist_2_joint', 'wrist_3_joint']
+    node = _start(procs, 'admittance_controller', 'diagnostics_period_s:=0.2')
+    with GraphProbe() as probe:
+        diags = probe.collect(DiagnosticArray, '/diagnostics')
+        commands = probe.collect(JointState, '/admittance_controller/commanded_velocity')
+        states = probe.publisher(JointState, '/joint_states', depth=200)
+        t0 = probe.node.get_clock().now().nanoseconds
+
+        def publish(i):
+            msg = JointState(name=names, position=[0.0] * 6, velocity=[0.0] * 6,
+                             effort=[0.0] * 6)
+            ns = t0 + i * 4_000_000
+            msg.header.stamp.sec, msg.header.stamp.nanosec = ns // 10 ** 9, ns % 10 ** 9
+            states.publish(msg)
+            return ns
+
+        def stamp_ns(msg):
+            return msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
+
+        assert probe.spin_until(lambda: states.get_subscription_count() > 0, UP), \
+            procs.log(node)
+        i = 0
+        end = time.monotonic() + 2.0           # running: a command for each state
+        while time.monotonic() < end or not commands:
+            publish(i)
+            i += 1
+            probe.spin_for(0.004)
+        os.killpg(node.pid, signal.SIGSTOP)
+        try:
+            probe.spin_for(0.2)
+            frozen = [publish(i + k) for k in range(100)]
+            probe.spin_for(0.2)
+        finally:
+            os.killpg(node.pid, signal.SIGCONT)
+        assert probe.spin_until(lambda: any(stamp_ns(c) == frozen[-1] for c in commands),
+                                20.0), procs.log(node)
+
+        def passed_over():
+            for msg in reversed(diags):
+                for st in msg.status:
+                    if st.name == 'admittance_controller: inputs':
+                        return int({kv.key: kv.value for kv in st.values}.get(
+                            'joint_states_passed_over', -1))
+            return -1
+        assert probe.spin_until(lambda: passed_over() >= 80, 10.0), passed_over()
+    answered = [c for c in commands if frozen[0] <= stamp_ns(c) <= frozen[-1]]
+    assert len(answered) <= 10, f'{len(answered)} of the 100 queued states answered one by one'
+    assert node.poll() is None

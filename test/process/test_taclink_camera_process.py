@@ -128,9 +128,6 @@ def test_camera_refuses_bad_node_clouds_and_counts_them(procs):
         assert probe.spin_until(lambda: pub.get_subscription_count() > 0, UP), \
             procs.log(camera)
         probe.spin_for(0.5)
-        for msg in bad:
-            pub.publish(msg)
-        pub.publish(point_cloud(_time(5), 'taclink', FIELDS, good))
 
         def refused():
             for msg in reversed(diags):
@@ -140,10 +137,17 @@ def test_camera_refuses_bad_node_clouds_and_counts_them(procs):
             return {}
         keys = ('refused_wrong_count', 'refused_wrong_fields', 'refused_non_finite',
                 'refused_wrong_frame')
+        # one at a time, as a stream the camera keeps up with (clouds that wait behind a newer
+        # one are passed over unseen: the camera renders the newest)
+        for n, msg in enumerate(bad, start=1):
+            pub.publish(msg)
+            assert probe.spin_until(lambda: refused().get('refused') == str(n), UP), \
+                (n, refused(), procs.log(camera))
+        pub.publish(point_cloud(_time(5), 'taclink', FIELDS, good))
         assert probe.spin_until(lambda: images and all(refused().get(k) == '1' for k in keys),
                                 UP), (refused(), procs.log(camera))
         assert [msg.header.stamp.sec for msg in images] == [5]        # only the good cloud
-        assert refused()['refused'] == '4'
+        assert refused()['refused'] == '4' and refused()['clouds_passed_over'] == '0'
     assert camera.poll() is None
     assert 'node cloud refused' in procs.log(camera)
 
