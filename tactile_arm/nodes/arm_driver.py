@@ -168,10 +168,13 @@ class ArmDriver(Node):
             f'{rate / self.control_every:g} Hz joint states, {self.params["mode"]} mode, '
             f'{"sim time (/clock)" if self.sim_clock else "system-clock stamps"}, '
             f'joints: {", ".join(self.joint_names)}')
+        if not self.params['protective_stop']:
+            self.get_logger().warn('protective_stop is false: the arm does NOT stop on excessive '
+                                   'contact force or servo torque (a safety function off)')
 
     # --- parameters --------------------------------------------------------------------------
     def parameters_changed(self, changed: Dict[str, Any]) -> None:
-        keys = {'protective_stop', 'max_contact_force_N', 'max_servo_torque_scale'}
+        keys = {'max_contact_force_N', 'max_servo_torque_scale'}   # protective_stop: read-only
         if keys & changed.keys():
             p = self.params
             self.world.protective_stop.config = ProtectiveStopConfig(
@@ -398,6 +401,8 @@ class ArmDriver(Node):
         if not self.lockstep and rtf < 0.9 * self.params['real_time_factor']:
             loop_level = diag.WARN
         stop = self.world.protective_stop
+        stale = bool(self.world.velocity_loop.stale)
+        timeout = self.world.velocity_loop.config.command_timeout_s
         statuses = [
             diag.status('arm_driver: loop', loop_level,
                         f'{self.params["mode"]}, real-time factor {rtf:.3f}'
@@ -409,8 +414,14 @@ class ArmDriver(Node):
                          **self._lateness_figures(),
                          'overrun_steps_dropped': self.counts['overrun_steps_dropped'],
                          'lockstep_timeouts': self.counts['lockstep_timeouts']}),
-            diag.status('arm_driver: commands', diag.WARN if rejected else diag.OK,
-                        f'{rejected} rejected inputs' if rejected else 'ok',
+            diag.status('arm_driver: commands', diag.WARN if rejected or stale else diag.OK,
+                        '; '.join(filter(None, (
+                            f'{rejected} rejected inputs' if rejected else '',
+                            (f'stale: no command for more than {1e3 * timeout:.0f} ms, holding '
+                             'zero velocity' if self.counts['commands_accepted'] else
+                             'waiting for a first command, holding zero velocity')
+                            if stale else '')))
+                        or 'ok',
                         {'accepted': self.counts['commands_accepted'],
                          'wrong_length': self.counts['command_wrong_length'],
                          'malformed': self.counts['command_malformed'],
@@ -419,10 +430,15 @@ class ArmDriver(Node):
                              self.counts['commands_during_protective_stop'],
                          'probe_rejected': self.counts['probe_target_non_finite']
                          + self.counts['probe_target_wrong_frame'],
-                         'stale': int(self.world.velocity_loop.stale)}),
-            diag.status('arm_driver: protective stop', diag.ERROR if stop.latched else diag.OK,
-                        stop.reason if stop.latched else 'clear',
-                        {'latched': stop.latched, 'count': stop.count}),
+                         'stale': int(stale)}),
+            diag.status('arm_driver: protective stop',
+                        diag.ERROR if stop.latched else (
+                            diag.OK if self.params['protective_stop'] else diag.WARN),
+                        stop.reason if stop.latched else (
+                            'clear' if self.params['protective_stop'] else
+                            'DISABLED (protective_stop: false): no stop on force or torque'),
+                        {'latched': stop.latched, 'count': stop.count,
+                         'enabled': self.params['protective_stop']}),
         ]
         if self.nodes_pub is not None:
             outside = self.counts['contacts_outside_soft_skin']

@@ -54,9 +54,9 @@ from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import PolledSubscription, take_waiting
 from tactile_arm.ros.qos import SENSOR, STREAM
-from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.ros.raw_inputs import (
     CdrError, JointStateReader, nanoseconds, RawJointStates, seconds)
+from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.skin.node_config import split_names
 
 WARN_THROTTLE_S = 2.0
@@ -344,6 +344,8 @@ class TacLinkPath:
         self.estimator = build_estimator(self.settings, path.parent)
         cam = self.estimator.cameras[0].intrinsics
         self.expected = (cam.width, cam.height)
+        from tactile_arm.taclink.node_config import CAMERA_FRAMES
+        self.frame_ids = CAMERA_FRAMES          # an image of another frame is a sensor fault
         self.frames = LatestFramePairs()
         body = node.params['taclink_link_body']
         self.body_id = node.arm.model.body(body).id
@@ -372,7 +374,7 @@ class TacLinkPath:
     def add_image(self, camera: int, buffer: bytes) -> None:
         """One serialized image of ``camera``: checked, then paired (or a fault)."""
         from tactile_arm.taclink.estimator_config import image_from_cdr
-        stamp, image, fault = image_from_cdr(buffer, self.expected)
+        stamp, image, fault = image_from_cdr(buffer, self.expected, self.frame_ids[camera])
         if stamp is not None:
             self.node.saw_stamp(stamp[0] + stamp[1] * 1e-9)
         if fault is not None:

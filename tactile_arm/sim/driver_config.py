@@ -51,7 +51,9 @@ ARM_DRIVER_PARAMS = (
               min_value=0.0, max_value=0.1),
     ParamSpec('acceleration_scale', 1.0, 'Scale on the robot joint acceleration limits',
               min_value=0.01, max_value=10.0, read_only=True),
-    ParamSpec('protective_stop', True, 'Latch a protective stop on excessive force or torque'),
+    ParamSpec('protective_stop', True,
+              'Latch a protective stop on excessive force or torque. A safety function: set '
+              'at start only (false warns at start and on /diagnostics)', read_only=True),
     ParamSpec('max_contact_force_N', 100.0, 'Protective stop: contact force limit on the arm',
               min_value=0.1, max_value=1000.0),
     ParamSpec('max_servo_torque_scale', 1.0,

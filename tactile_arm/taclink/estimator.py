@@ -55,6 +55,7 @@ class Fault(Enum):
     FROZEN = 'frozen'
     TOO_FEW_MARKERS = 'too_few_markers'
     MALFORMED = 'malformed'          # a serialized image that cannot be read
+    WRONG_FRAME = 'wrong_frame'      # not this camera's frame_id: another camera's image
 
 
 @dataclass(frozen=True)

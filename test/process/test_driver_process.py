@@ -231,3 +231,41 @@ def test_system_clock_stamps_at_500_hz_and_no_clock_by_default(procs):
     assert lockstep.returncode == 2
     assert 'mode lockstep needs publish_clock:=true' in lockstep.stderr + lockstep.stdout
     assert driver.poll() is None
+
+
+def test_a_dead_commander_is_a_warning_and_the_protective_stop_is_start_time_only(procs):
+    driver = _start_driver(procs, 'diagnostics_period_s:=0.2')
+    with GraphProbe() as probe:
+        diags = probe.collect(DiagnosticArray, '/diagnostics')
+        pub = probe.publisher(Float64MultiArray, COMMANDS)
+        assert probe.spin_until(lambda: pub.get_subscription_count() > 0, UP), \
+            procs.log(driver)
+
+        def status(name='arm_driver: commands'):
+            return _diag_values(diags, name)[1]
+        assert probe.spin_until(lambda: status() is not None, UP)
+        assert status().level == status().WARN and 'waiting for a first command' in \
+            status().message
+        end = time.monotonic() + 1.5                       # a live commander at 200 Hz
+        while time.monotonic() < end:
+            pub.publish(Float64MultiArray(data=[0.0] * 6))
+            probe.spin_for(0.005)
+        assert status().level == status().OK and status().message == 'ok', status().message
+        n = len(diags)
+        assert probe.spin_until(lambda: len(diags) > n + 4, 10.0)   # the commander died
+        assert status().level == status().WARN
+        assert 'stale: no command for more than 50 ms' in status().message, status().message
+        assert status('arm_driver: protective stop').message == 'clear'
+        # a safety function is not switched off at run time
+        off = procs.run(tactile_arm_cmd() + ['param', 'set', '/arm_driver', 'protective_stop',
+                                             'false'], timeout=UP + 20)
+        assert off.returncode == 1 and 'read-only' in off.stderr, off.stdout + off.stderr
+        assert procs.stop(driver) == 0
+        # only at start, and then said: a warning and /diagnostics
+        unsafe = _start_driver(procs, 'protective_stop:=false', 'diagnostics_period_s:=0.2')
+        n = len(diags)
+        assert probe.spin_until(lambda: len(diags) > n + 2 and 'DISABLED' in (
+            status('arm_driver: protective stop').message), UP), procs.log(unsafe)
+        assert status('arm_driver: protective stop').level == status().WARN
+    assert 'protective_stop is false: the arm does NOT stop' in procs.log(unsafe)
+    assert unsafe.poll() is None

@@ -82,3 +82,62 @@ def test_a_bad_camera_image_is_a_sensor_fault_not_no_contact(procs):
             probe.spin_for(0.05)
         assert fault_reported(), 'no sensor fault on /diagnostics'
     assert 'sensor fault' in procs.log(estimator)
+
+
+def test_an_image_of_another_camera_on_cam0s_topic_is_a_sensor_fault_not_an_estimate(procs):
+    """cam0's images reach the estimator through the probe: as they are (estimates), with
+    frame_id 'nonsense', and cam1's image in their place; a wrong frame is a fault (ERROR on
+    /diagnostics, counted) and gives no estimate."""
+    procs.start(tactile_arm_cmd() + ['run', 'arm_driver'], name='arm_driver')
+    procs.start(tactile_arm_cmd() + ['run', 'taclink_camera', '--ros-args', '-r',
+                                     '/taclink/cam0/image_raw:=/relay/cam0'], name='camera')
+    estimator = procs.start(tactile_arm_cmd() + [
+        'run', 'force_estimator', '--ros-args', '-p',
+        'sources:=taclink', '-p', 'model:=ur5e_taclink', '-p', f'joints:={UR_JOINTS}', '-p',
+        'diagnostics_period_s:=0.2'], name='force_estimator')
+    with GraphProbe() as probe:
+        diags = probe.collect(DiagnosticArray, '/diagnostics')
+        wrenches = probe.collect(WrenchStamped, '/contact/wrench')
+        pub = probe.publisher(Image, '/taclink/cam0/image_raw', depth=100)
+        mode = ['as_is']
+        relayed = {'as_is': set(), 'nonsense': set(), 'cam1': set()}
+
+        def relay(msg):
+            if mode[0] == 'nonsense':
+                msg.header.frame_id = 'nonsense'
+            elif mode[0] == 'cam1':
+                return
+            relayed[mode[0]].add((msg.header.stamp.sec, msg.header.stamp.nanosec))
+            pub.publish(msg)
+
+        def cam1_on_cam0(msg):
+            if mode[0] == 'cam1':
+                relayed['cam1'].add((msg.header.stamp.sec, msg.header.stamp.nanosec))
+                pub.publish(msg)                       # frame_id taclink_cam1
+        probe.node.create_subscription(Image, '/relay/cam0', relay, 100)
+        probe.node.create_subscription(Image, '/taclink/cam1/image_raw', cam1_on_cam0, 100)
+
+        def stamps(kind):
+            return [w for w in wrenches
+                    if (w.header.stamp.sec, w.header.stamp.nanosec) in relayed[kind]]
+
+        def faults():
+            for msg in reversed(diags):
+                for st in msg.status:
+                    if st.name == 'force_estimator: taclink':
+                        values = {kv.key: kv.value for kv in st.values}
+                        return st, int(values.get('fault_wrong_frame', 0))
+            return None, 0
+        assert probe.spin_until(lambda: len(stamps('as_is')) >= 10, UP), procs.log(estimator)
+        assert faults()[1] == 0
+        for kind in ('nonsense', 'cam1'):
+            before = faults()[1]
+            mode[0] = kind
+            assert probe.spin_until(lambda: len(relayed[kind]) >= 30
+                                    and faults()[1] >= before + 20, UP), (kind, faults())
+            status, _ = faults()
+            frame = 'nonsense' if kind == 'nonsense' else 'taclink_cam1'
+            assert status.level == status.ERROR, status.message
+            assert f"image in frame '{frame}', expected 'taclink_cam0'" in status.message
+            assert stamps(kind) == [], f'{kind}: an estimate from a wrong-frame image'
+    assert "image in frame 'nonsense', expected 'taclink_cam0'" in procs.log(estimator)

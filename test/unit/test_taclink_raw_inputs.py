@@ -204,3 +204,13 @@ def test_frozen_check_keeps_message_pixels_uncopied_and_still_sees_a_frozen_came
     reused[0, 0] = 5
     assert not check.update(reused)               # compared with a copy of the old frame
     assert check.update(reused)
+
+
+@pytest.mark.parametrize('frame_id', ['nonsense', 'taclink_cam1', ''])
+def test_an_image_of_another_frame_is_a_wrong_frame_fault_with_its_stamp(frame_id):
+    raw = serialize_message(_image(frame_id=frame_id))
+    stamp_, image, fault = image_from_cdr(raw, SIZE, 'taclink_cam0')
+    assert image is None and fault[0] is Fault.WRONG_FRAME and stamp_ == (12, 345)
+    assert repr(frame_id) in fault[1] and "'taclink_cam0'" in fault[1]
+    assert image_from_cdr(raw, SIZE)[2] is None               # no frame asked: not checked
+    assert image_from_cdr(serialize_message(_image()), SIZE, 'taclink_cam0')[2] is None
