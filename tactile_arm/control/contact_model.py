@@ -96,6 +96,10 @@ class ArmKinematics:
             if not self._moved_by_arm(body):
                 raise ValueError(f'contact_body {contact_body!r} is not moved by the arm joints')
         self.body_id = body
+        # every collision geom the arm moves: the surface a contact point must lie on
+        self._surface_geoms = np.array(
+            [g for g in range(model.ngeom) if (model.geom_contype[g] or model.geom_conaffinity[g])
+             and self._moved_by_arm(int(model.geom_bodyid[g]))], dtype=int)
         self.damping = model.dof_damping[self.dof_adr].copy()
         self._jacp = np.zeros((3, model.nv))
         self._unit = np.zeros(model.nv)
@@ -174,6 +178,24 @@ class ArmKinematics:
             if d < best_d:
                 best, best_d = body, d
         return best
+
+    def surface_distance(self, q: Sequence[float], point: Sequence[float]) -> float:
+        """Distance (m) from a world point to the arm's surface (its collision geoms, the skin
+        at rest), for joint positions q: > 0 outside, < 0 inside, inf without geoms. The
+        bounding spheres pick the geoms near the point; those get the exact distance."""
+        geoms = self._surface_geoms
+        if geoms.size == 0:
+            return np.inf
+        self.set_joint_positions(q)
+        p = np.asarray(point, dtype=float).reshape(3)
+        bound = (np.linalg.norm(self.data.geom_xpos[geoms] - p, axis=1)
+                 - self.model.geom_rbound[geoms])            # a lower bound of each distance
+        best = np.inf
+        for i in np.argsort(bound):       # nearest bound first; stop where none can be nearer
+            if bound[i] >= best:
+                break
+            best = min(best, point_geom_distance(self.model, self.data, int(geoms[i]), p))
+        return float(best)
 
     def contact_body_at(self, q: Sequence[float], point: Sequence[float]) -> str:
         """Name of the body the contact point x_c is taken as fixed to, for joint positions q."""

@@ -44,6 +44,8 @@ from tactile_arm.control.momentum_observer import MomentumObserver, MomentumObse
 from tactile_arm.control.strategies import make_strategy, STRATEGY_NAMES
 
 CONTACT_SOURCES = ('estimate', 'observer')
+UNBOUNDED_OK = ('max_estimate_force_N', 'max_point_outside_m', 'max_point_inside_m',
+                'safe_speed_m_s')          # inf: that check off (a batch's own model)
 FAIL_SAFE = 'fail_safe'      # mode while the fail-safe holds the arm (silent estimate, moving)
 HOLD = 'hold'                # mode while no fresh estimate and the arm at rest: zero velocity
 WAITING = 'waiting'          # mode before the first joint state
@@ -63,6 +65,12 @@ class ControllerConfig:
     torque_timeout_s: float = 0.05
     default_period_s: float = 0.002
     max_step_s: float = 0.05
+    # what a contact estimate may be (refused beyond, like NaN: no sign of life)
+    max_estimate_age_s: float = 0.1      # |stamp - t|: stale, or from the future
+    max_estimate_force_N: float = math.inf   # |F_c| beyond what the sensing can report
+    max_point_outside_m: float = 0.01    # x_c beyond the arm's surface at rest
+    max_point_inside_m: float = 0.03     # x_c deeper than the skin can be pressed in
+    safe_speed_m_s: float = 0.25         # the reaction's speed at x_c (ISO 10218-1 reduced)
 
     def __post_init__(self) -> None:
         if not isinstance(self.admittance, AdmittanceConfig):
@@ -73,9 +81,11 @@ class ControllerConfig:
             raise ValueError(f'contact_source must be one of {CONTACT_SOURCES}, '
                              f'got {self.contact_source!r}')
         for name in ('observer_gain', 'observer_threshold', 'operator_timeout_s',
-                     'torque_timeout_s', 'default_period_s', 'max_step_s'):
+                     'torque_timeout_s', 'default_period_s', 'max_step_s', 'max_estimate_age_s',
+                     'max_estimate_force_N', 'max_point_outside_m', 'max_point_inside_m',
+                     'safe_speed_m_s'):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
+            if not (value > 0.0 and (math.isfinite(value) or name in UNBOUNDED_OK)):
                 raise ValueError(f'{name} must be finite and > 0, got {value}')
         if self.contact_source == 'observer' and not np.any(self.admittance.driven):
             raise ValueError('contact_source observer detects on the driven joints (inertia '
@@ -150,6 +160,8 @@ class CollisionController:
         self._t_operator: Optional[float] = None
         self._force = np.zeros(3)
         self._point = np.zeros(3)
+        self._point_ok = False
+        self._off_surface_m = 0.0       # the distance of the last point refused off the surface
         self._tau_sensor = np.zeros(n)
         self._t_torque: Optional[float] = None
         self._t_command: Optional[float] = None
@@ -170,6 +182,11 @@ class CollisionController:
     @property
     def time(self) -> Optional[float]:
         return self._t
+
+    @property
+    def last_off_surface_m(self) -> float:
+        """The surface distance (m) of the last contact point refused as off the surface."""
+        return self._off_surface_m
 
     @property
     def torque_source(self) -> str:
@@ -194,23 +211,63 @@ class CollisionController:
         self._qd_c = qd_c
         return None
 
-    def contact_estimate(self, force: Sequence[float], wall: Optional[float] = None
-                         ) -> Optional[str]:
+    def estimate_refusal(self, stamp: Optional[float]) -> Optional[str]:
+        """Why an estimate stamped ``stamp`` (s, the joint states' clock) is refused: 'stale'
+        or 'future' (more than ``max_estimate_age_s`` from the controller's time t), or
+        'no_joint_state' (no time to judge it by yet); None if it is current."""
+        if stamp is None:
+            return None
+        if self._t is None:
+            return 'no_joint_state'
+        if not math.isfinite(stamp):
+            return 'non_finite'
+        age = self._t - stamp
+        if age > self.config.max_estimate_age_s:
+            return 'stale'
+        if -age > self.config.max_estimate_age_s:
+            return 'future'
+        return None
+
+    def contact_estimate(self, force: Sequence[float], wall: Optional[float] = None,
+                         stamp: Optional[float] = None) -> Optional[str]:
         """F_c on the arm (world), received now (``wall``: the wall-clock time, see
-        :mod:`.fail_safe`); None, or 'non_finite' (not a sign of life)."""
+        :mod:`.fail_safe`), measured at ``stamp`` (s; None: not checked); None, or why it is
+        refused: 'non_finite', 'stale', 'future', 'no_joint_state', 'implausible_force'
+        (|F_c| above ``max_estimate_force_N``). A refused estimate is no sign of life."""
         force = np.asarray(force, dtype=float).reshape(3)
         if not _finite(force):
             return 'non_finite'
+        reason = self.estimate_refusal(stamp)
+        if reason is not None:
+            return reason
+        if float(np.linalg.norm(force)) > self.config.max_estimate_force_N:
+            return 'implausible_force'
         self._force = force
         self.watchdog.heard(self._now(), wall)
         return None
 
-    def contact_point(self, point: Sequence[float]) -> Optional[str]:
-        """x_c (world), received now; None, or 'non_finite'."""
+    def contact_point(self, point: Sequence[float], stamp: Optional[float] = None
+                      ) -> Optional[str]:
+        """x_c (world), received now, measured at ``stamp``; None, or why it is refused (the
+        previous good point is kept): 'non_finite', 'stale', 'future', 'no_joint_state',
+        'off_surface' (farther than ``max_point_outside_m`` outside the arm's surface at rest,
+        or deeper than ``max_point_inside_m`` inside it, at the latest joint positions)."""
         point = np.asarray(point, dtype=float).reshape(3)
         if not _finite(point):
             return 'non_finite'
+        reason = self.estimate_refusal(stamp)
+        if reason is not None:
+            return reason
+        cfg = self.config
+        if math.isfinite(cfg.max_point_outside_m) or math.isfinite(cfg.max_point_inside_m):
+            if not self._state_ok:
+                return 'no_joint_state'
+            d = self.kinematics.surface_distance(self._q, point)
+            if d > cfg.max_point_outside_m or d < -cfg.max_point_inside_m:
+                self._off_surface_m = d
+                return 'off_surface'
         self._point = point
+        self._point_ok = True
         return None
 
     def joint_torques(self, tau: Sequence[float]) -> Optional[str]:
@@ -317,10 +374,30 @@ class CollisionController:
         out = self.strategy.update(self._q, self._qd, qd_c, contact, dt)
         self._last_output = out
         reason = out.reason
+        qd_d = out.joint_velocity
+        if out.engaged and math.isfinite(self.config.safe_speed_m_s):
+            qd_d, limited = self._safe_speed(qd_d)
+            if limited and not reason:
+                reason = limited
         if reason and contact.detected is not None and out.engaged:
             r = np.abs(contact.external_torque)
             j = int(np.argmax(np.where(self.config.admittance.driven, r, -1.0)))
             reason = (f'{out.mode.value}: tau-observer |r_{j + 1}| = {r[j]:.3g} N m >= '
                       f'{self.config.observer_threshold:.3g} N m')
-        return ControllerStep(out.joint_velocity, out.mode.value, out.external_torque,
+        return ControllerStep(qd_d, out.mode.value, out.external_torque,
                               out.contact_force, out.engaged, None, reason)
+
+    def _safe_speed(self, qd_d: np.ndarray) -> tuple:
+        """qd_d scaled so that x_c (the latest good contact point; the contact body's origin
+        without one) moves at most ``safe_speed_m_s`` (ISO 10218-1's reduced speed), and why,
+        or '' when it was within."""
+        kin = self.kinematics
+        kin.set_joint_positions(self._q)
+        point = (self._point if self._point_ok else
+                 kin.point_position([0.0, 0.0, 0.0]))
+        speed = float(np.linalg.norm(kin.contact_jacobian(self._q, point) @ qd_d))
+        if speed <= self.config.safe_speed_m_s:
+            return qd_d, ''
+        scale = self.config.safe_speed_m_s / speed
+        return qd_d * scale, (f'reaction limited to the safe speed {self.config.safe_speed_m_s:g} '
+                              f'm/s at the contact ({speed:.3g} m/s asked)')

@@ -82,6 +82,25 @@ ADMITTANCE_CONTROLLER_PARAMS = (
     ParamSpec('observer_threshold_Nm', 2.0,
               'tau-observer contact threshold on |r_i| of the driven joints (N m)',
               min_value=0.001, max_value=1000.0),
+    ParamSpec('max_estimate_age_s', 0.1,
+              'A contact estimate (wrench or point) stamped more than this from the latest '
+              'joint state (older: stale; newer: from the future) is refused, no sign of life '
+              '(the estimator\'s max_input_age_s)', min_value=0.001, max_value=10.0),
+    ParamSpec('max_estimate_force_N', 150.0,
+              'A contact force above what the sensing can report is refused (the TacLink: '
+              'alpha_f at the bone, 1.4 N; the taxel skin: above the protective stop)',
+              min_value=0.01, max_value=100000.0),
+    ParamSpec('max_point_outside_m', 0.01,
+              'A contact point farther than this outside the arm\'s surface (its collision '
+              'geoms at rest, at the latest joint positions) is refused',
+              min_value=0.0005, max_value=10.0),
+    ParamSpec('max_point_inside_m', 0.03,
+              'A contact point deeper than this inside the arm\'s surface (the skin pressed in) '
+              'is refused', min_value=0.0005, max_value=10.0),
+    ParamSpec('safe_speed_m_s', 0.25,
+              'The reaction moves the contact point at most this fast (ISO 10218-1\'s reduced '
+              'speed, 250 mm/s); the joints\' velocity_limit stays the bound of every command',
+              min_value=0.001, max_value=10.0),
     ParamSpec('joint_states_per_command', 1,
               'One command per this many /joint_states (1: every one of the driver\'s 500 Hz)',
               min_value=1, max_value=100),
@@ -124,7 +143,12 @@ def controller_config(values: Mapping[str, Any]) -> ControllerConfig:
         watchdog=WatchdogConfig(expected_rate_hz=values['contact_rate_hz'],
                                 timeout_periods=values['contact_timeout_periods'],
                                 moving_velocity=values['moving_velocity']),
-        operator_timeout_s=values['operator_timeout_s'])
+        operator_timeout_s=values['operator_timeout_s'],
+        max_estimate_age_s=values['max_estimate_age_s'],
+        max_estimate_force_N=values['max_estimate_force_N'],
+        max_point_outside_m=values['max_point_outside_m'],
+        max_point_inside_m=values['max_point_inside_m'],
+        safe_speed_m_s=values['safe_speed_m_s'])
 
 
 def check_controller_params(values: Mapping[str, Any]) -> Optional[str]:

@@ -61,6 +61,12 @@ WARN_THROTTLE_S = 1.0
 HOLD_LOG_THROTTLE_S = 10.0
 ENGAGED = ('reactive', 'stopped')
 CONTACT_FRAMES = ('', 'world')
+# refused contact estimates, counted (diagnostics key: without 'contact_')
+ESTIMATE_REFUSALS = tuple(
+    [f'contact_{r}' for r in ('non_finite', 'wrong_frame', 'stale', 'future', 'no_joint_state',
+                              'implausible_force')]
+    + [f'contact_point_{r}' for r in ('non_finite', 'wrong_frame', 'stale', 'future',
+                                      'no_joint_state', 'off_surface')])
 LATENCY_SAMPLES = 100_000         # sensing-to-command latencies kept for the percentiles
 STATES_WAITING_MAX = 100          # newer joint states looked at behind one (the SENSOR depth)
 COMMAND_NOW = 1 << 30             # the next joint state gets a command
@@ -224,10 +230,14 @@ class AdmittanceController(Node):
                         f'{msg.header.frame_id!r} refused: the controller needs "world"')
             return
         f = msg.wrench.force
-        reason = self.controller.contact_estimate((f.x, f.y, f.z), time.monotonic())
-        if reason is not None:
-            self.reject(f'contact_{reason}', '/contact/wrench with NaN or Inf refused (not a '
-                        'sign of life for the fail-safe)')
+        stamp = raw_inputs.seconds(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        reason = self.controller.contact_estimate((f.x, f.y, f.z), time.monotonic(), stamp)
+        if reason == 'no_joint_state':
+            self.counts['contact_no_joint_state'] += 1    # at start-up: counted, not news
+        elif reason is not None:
+            self.reject(f'contact_{reason}', f'/contact/wrench refused: '
+                        f'{self._refusal(reason, stamp, (f.x, f.y, f.z))} (not a sign of life '
+                        'for the fail-safe)')
         else:
             self.counts['contact_estimates'] += 1
             self._estimate_ns = raw_inputs.nanoseconds(msg.header.stamp.sec,
@@ -239,9 +249,33 @@ class AdmittanceController(Node):
                         f'{msg.header.frame_id!r} refused: the controller needs "world"')
             return
         p = msg.point
-        reason = self.controller.contact_point((p.x, p.y, p.z))
-        if reason is not None:
-            self.reject(f'contact_point_{reason}', '/contact/point with NaN or Inf refused')
+        stamp = raw_inputs.seconds(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        reason = self.controller.contact_point((p.x, p.y, p.z), stamp)
+        if reason == 'no_joint_state':
+            self.counts['contact_point_no_joint_state'] += 1
+        elif reason is not None:
+            self.reject(f'contact_point_{reason}', f'/contact/point refused: '
+                        f'{self._refusal(reason, stamp, None)}; the last good point is kept')
+
+    def _refusal(self, reason: str, stamp: float, force) -> str:
+        """What a refused estimate was, in words."""
+        p, t = self.params, self.controller.time
+        if reason in ('stale', 'future'):
+            return (f'stamp {stamp:.3f} s is {abs((t or 0.0) - stamp):.3f} s '
+                    f'{"before" if reason == "stale" else "after"} the latest joint state '
+                    f'(max_estimate_age_s {p["max_estimate_age_s"]:g})')
+        if reason == 'implausible_force':
+            return (f'|F| = {float(np.linalg.norm(force)):.4g} N is beyond what the sensing can '
+                    f'report (max_estimate_force_N {p["max_estimate_force_N"]:g})')
+        if reason == 'off_surface':
+            d = self.controller.last_off_surface_m
+            return (f'the point is {abs(d) * 1e3:.0f} mm {"outside" if d > 0 else "inside"} '
+                    'the arm\'s surface (max_point_outside_m '
+                    f'{p["max_point_outside_m"]:g}, max_point_inside_m '
+                    f'{p["max_point_inside_m"]:g})')
+        if reason == 'no_joint_state':
+            return 'no joint state yet to judge it by'
+        return 'NaN or Inf'
 
     def joint_torques_callback(self, buffer: bytes) -> None:
         """A /joint_torques reading, taken at a joint state (tau-observer only)."""
@@ -328,8 +362,9 @@ class AdmittanceController(Node):
             contact_level, contact_msg = diag.ERROR, status.message if status else 'fail-safe'
         elif status is not None and status.hold:
             contact_level, contact_msg = diag.WARN, status.message
-        elif c['contact_non_finite'] or c['contact_wrong_frame'] or c['contact_point_non_finite']:
-            contact_level, contact_msg = diag.WARN, 'refused estimates (see counts)'
+        elif any(c[k] for k in ESTIMATE_REFUSALS):
+            contact_level, contact_msg = diag.WARN, (
+                f'{sum(c[k] for k in ESTIMATE_REFUSALS)} refused estimates (see counts)')
         else:
             contact_level, contact_msg = diag.OK, 'ok'
         refused = sum(v for k, v in c.items() if k.startswith(('joint_states_', 'operator_',
@@ -355,9 +390,7 @@ class AdmittanceController(Node):
                          'timeout_ms': 1e3 * ctl.config.watchdog.timeout_s,
                          'fail_safe': wd.tripped, 'fail_safe_trips': wd.trips,
                          'received': c['contact_estimates'],
-                         'non_finite': c['contact_non_finite'],
-                         'wrong_frame': c['contact_wrong_frame'],
-                         'point_non_finite': c['contact_point_non_finite']}),
+                         **{k[len('contact_'):]: c[k] for k in ESTIMATE_REFUSALS}}),
             diag.status('admittance_controller: inputs', diag.WARN if refused else diag.OK,
                         f'{refused} refused inputs' if refused else 'ok',
                         {'joint_states': c['joint_states'],

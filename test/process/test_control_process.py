@@ -12,6 +12,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, WrenchStamped
@@ -380,3 +381,71 @@ def test_behind_the_controller_steps_on_the_newest_joint_state_not_on_each_queue
     answered = [c for c in commands if frozen[0] <= stamp_ns(c) <= frozen[-1]]
     assert len(answered) <= 10, f'{len(answered)} of the 100 queued states answered one by one'
     assert node.poll() is None
+
+
+def test_forged_estimates_are_refused_and_a_reaction_is_held_to_the_safe_speed(procs):
+    """The issue's forgery: a 10 kN /contact/wrench and a /contact/point off the skin at
+    100 Hz, and a wrench stamped 0, next to a real driver and controller: refused, counted,
+    the arm stays. A plausible forgery on the skin engages the reaction (nothing can tell it
+    from a real contact), but the reaction moves the contact point at most at 0.25 m/s."""
+    from tactile_arm.control.contact_model import ArmKinematics
+    driver = _start(procs, 'arm_driver', 'diagnostics_period_s:=0.5')
+    controller = _start(procs, 'admittance_controller', 'diagnostics_period_s:=0.2',
+                        'max_estimate_force_N:=2.0')
+    kin = ArmKinematics.for_scenario('ur5e_taclink', 'soft', 'taclink')
+    with GraphProbe() as probe:
+        w = Watch(probe)
+        wrench = probe.publisher(WrenchStamped, '/contact/wrench')
+        point = probe.publisher(PointStamped, '/contact/point')
+        states = []
+        probe.node.create_subscription(JointState, '/joint_states', states.append, 100)
+
+        def forge(force, xyz, stamp=None):
+            st = states[-1].header.stamp if stamp is None else stamp
+            p = PointStamped()
+            p.header.frame_id, p.header.stamp = 'world', st
+            p.point.x, p.point.y, p.point.z = xyz
+            point.publish(p)
+            m = WrenchStamped()
+            m.header.frame_id, m.header.stamp = 'world', st
+            m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = force
+            wrench.publish(m)
+
+        assert probe.spin_until(lambda: states and w.mode in ('hold', 'pass_through'), UP), \
+            procs.log(controller)
+        q0 = w.q1
+        from builtin_interfaces.msg import Time
+        end = time.monotonic() + 2.0
+        while time.monotonic() < end:          # 100 Hz of forgeries
+            forge((-1e4, 0.0, 0.0), (-0.45, -0.21, 0.32))            # 10 kN, 31 mm off
+            forge((-0.5, 0.0, 0.0), (-0.45, -0.21, 0.32), Time())     # stamp 0
+            probe.spin_for(0.01)
+        _, values = w.status('admittance_controller: contact estimate')
+        assert int(values['implausible_force']) >= 100, values
+        assert int(values['stale']) >= 100 and int(values['point_off_surface']) >= 100, values
+        assert 'reactive' not in w.modes and abs(w.q1 - q0) < 1e-3, (w.modes, w.q1 - q0)
+        # plausible (to a controller told the sensing reports up to 2 kN), on the skin: it
+        # reacts, and the reaction is held to the safe speed at the contact
+        raised = procs.run(tactile_arm_cmd() + ['param', 'set', '/admittance_controller',
+                                                'max_estimate_force_N', '2000.0'], timeout=UP)
+        assert raised.returncode == 0, raised.stderr
+        q = np.array(states[-1].position)
+        kin.set_joint_positions(q)
+        on_skin = kin.point_position([0.0, -0.0535, 0.13])        # the skin's rest surface
+        assert abs(kin.surface_distance(q, on_skin)) < 0.005
+        direction = on_skin - kin.point_position([0.0, 0.0, 0.13])
+        push = -500.0 * direction / np.linalg.norm(direction)        # into the link, 500 N
+        fastest = 0.0
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            kin.set_joint_positions(np.array(states[-1].position))
+            forge(push, kin.point_position([0.0, -0.0535, 0.13]))
+            probe.spin_for(0.01)
+            if w.cmd is not None and w.mode == 'reactive':
+                v = kin.contact_jacobian(np.array(states[-1].position),
+                                         kin.point_position([0.0, -0.0535, 0.13])) @ w.cmd
+                fastest = max(fastest, float(np.linalg.norm(v)))
+        assert 'reactive' in w.modes, (w.modes, procs.log(controller)[-2000:])
+        assert fastest == pytest.approx(0.25, rel=0.02), fastest   # not the admittance's
+    assert '/contact/wrench refused: ' in procs.log(controller)    # throttled: one kind
+    assert driver.poll() is None and controller.poll() is None

@@ -274,3 +274,83 @@ def test_controller_config_refuses_with_a_reason(stiff_kinematics):
     with pytest.raises(ValueError, match='joints'):
         CollisionController(ControllerConfig(AdmittanceConfig.paper(n_joints=4)),
                             stiff_kinematics)
+
+
+# --- what a contact estimate may be (issue 11) ----------------------------------------------
+
+START = np.array([0.0, -1.59, 1.687, -1.667, -1.571, 0.0])   # the driver's start pose
+
+
+def _at_the_gauge(kin):
+    """A point on the TacLink's skin where it meets the gauge (2 mm out of the rest surface
+    in the simulated press) and a force into it of ``f`` N."""
+    world = ArmWorld(WorldConfig(link='soft'))
+    for _ in range(3000):
+        world.command_velocity(TOWARD)
+        world.step()
+        force, point = world.contact_summary()
+        if np.linalg.norm(force) > 0.8:
+            return world.joint_positions(), np.asarray(point), np.asarray(force)
+    raise AssertionError('no press')
+
+
+def test_stale_future_and_implausible_estimates_are_refused_and_are_no_sign_of_life(
+        soft_kinematics):
+    ctl = _controller(soft_kinematics, max_estimate_force_N=2.0)
+    t0 = 1.8e9                                         # system-clock stamps
+    assert ctl.contact_estimate([0.0, 0.0, 0.5], stamp=t0) == 'no_joint_state'
+    ctl.joint_state(t0, START, ZERO6, ZERO6)
+    assert ctl.contact_estimate([0.0, 0.0, 0.5], stamp=t0 - 0.05) is None     # current
+    assert ctl.contact_estimate([0.0, 0.0, 0.5], stamp=0.0) == 'stale'         # stamp 0
+    assert ctl.contact_estimate([0.0, 0.0, 0.5], stamp=t0 - 0.2) == 'stale'
+    assert ctl.contact_estimate([0.0, 0.0, 0.5], stamp=2 * t0) == 'future'     # 1.8e9 s ahead
+    assert ctl.contact_estimate([0.0, 0.0, 0.5], stamp=t0 + 0.2) == 'future'
+    assert ctl.contact_estimate([1e4, 0.0, 0.0], stamp=t0) == 'implausible_force'   # 10 kN
+    assert ctl.contact_point([0.0, 0.0, 0.0], stamp=0.0) == 'stale'
+    # a stream of refused estimates while the arm moves: the fail-safe trips as on silence
+    for k in range(1, 30):
+        t = t0 + 0.002 * k
+        ctl.joint_state(t, START, TOWARD, ZERO6)
+        ctl.contact_estimate([1e4, 0.0, 0.0], stamp=t)
+        ctl.contact_estimate([0.0, 0.0, 0.5], stamp=0.0)
+        ctl.operator_command(TOWARD)
+        step = ctl.command()
+    assert step.mode == FAIL_SAFE and not np.any(step.joint_velocity)
+
+
+def test_a_point_off_the_arms_surface_is_refused_and_the_good_one_kept(soft_kinematics):
+    q, point, force = _at_the_gauge(soft_kinematics)
+    ctl = _controller(soft_kinematics)
+    assert ctl.contact_point(point) == 'no_joint_state'
+    ctl.joint_state(0.0, q, ZERO6, ZERO6)
+    assert ctl.contact_point(point) is None                     # on the skin
+    kin = soft_kinematics
+    assert abs(kin.surface_distance(q, point)) < 0.005
+    outward = point + 0.03 * (point - kin.point_position([0.0, 0.0, 0.13])) / np.linalg.norm(
+        point - kin.point_position([0.0, 0.0, 0.13]))
+    for bad in ([-0.45, -0.21, 0.32 + 0.5], [0.0, 0.0, 0.0], outward):
+        assert ctl.contact_point(bad) == 'off_surface', bad
+        assert ctl.last_off_surface_m > 0.01
+    np.testing.assert_array_equal(ctl._point, point)            # the good one is kept
+    # the forged point of the issue is 31 mm off the skin at the start pose
+    ctl.joint_state(0.002, START, ZERO6, ZERO6)
+    assert ctl.contact_point([-0.45, -0.21, 0.32]) == 'off_surface'
+
+
+def test_the_reaction_moves_the_contact_point_at_most_at_the_safe_speed(soft_kinematics):
+    q, point, force = _at_the_gauge(soft_kinematics)
+    speeds = {}
+    for safe in (math.inf, 0.25, 0.05):
+        ctl = _controller(soft_kinematics, safe_speed_m_s=safe)
+        for k in range(60):      # a strong contact (1 kN, plausible to this controller)
+            ctl.joint_state(0.002 * k, q, ZERO6, ZERO6)
+            assert ctl.contact_point(point) is None
+            ctl.contact_estimate(1000.0 * force / np.linalg.norm(force))
+            ctl.operator_command(TOWARD)
+            step = ctl.command()
+        assert step.engaged
+        speeds[safe] = float(np.linalg.norm(
+            soft_kinematics.contact_jacobian(q, point) @ step.joint_velocity))
+    assert speeds[math.inf] > 0.25                     # the admittance alone goes faster
+    assert speeds[0.25] == pytest.approx(0.25, rel=1e-6)
+    assert speeds[0.05] == pytest.approx(0.05, rel=1e-6)

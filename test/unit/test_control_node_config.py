@@ -26,7 +26,7 @@ def test_controller_defaults_are_the_papers_and_match_the_config_file():
     assert cfg.watchdog.timeout_s == pytest.approx(0.03)
     # the config file is the defaults but for eps_c: the force the sim's TacLink recognises
     # (alpha_f x its on-threshold, config/taclink_estimator.yaml), as the batch experiments use
-    calibrated = {'eps_c'}
+    calibrated = {'eps_c', 'max_estimate_force_N'}
     for name, specs in (('admittance_controller', ADMITTANCE_CONTROLLER_PARAMS),
                         ('teleop', TELEOP_PARAMS)):
         doc = yaml.safe_load((ROOT / 'config' / f'{name}.yaml').read_text())
@@ -36,6 +36,11 @@ def test_controller_defaults_are_the_papers_and_match_the_config_file():
     taclink = yaml.safe_load((ROOT / 'config' / 'taclink_estimator.yaml').read_text())
     assert doc['admittance_controller']['ros__parameters']['eps_c'] == pytest.approx(
         taclink['contact_force_threshold_N'], abs=0.005)
+    # the plausible estimate: above the most the TacLink reports (alpha_f at the bone), by a
+    # margin for noise, and far below the forged 10 kN of issue 11
+    bound = doc['admittance_controller']['ros__parameters']['max_estimate_force_N']
+    most = taclink['calibration']['figures']['force_at_max_depth_N']
+    assert most < bound <= 1.5 * most
 
 
 def test_cross_parameter_rules_are_refused_with_a_reason():
