@@ -70,7 +70,8 @@ class ControllerConfig:
     max_estimate_force_N: float = math.inf   # |F_c| beyond what the sensing can report
     max_point_outside_m: float = 0.01    # x_c beyond the arm's surface at rest
     max_point_inside_m: float = 0.03     # x_c deeper than the skin can be pressed in
-    safe_speed_m_s: float = 0.25         # the reaction's speed at x_c (ISO 10218-1 reduced)
+    safe_speed_m_s: float = 0.25         # the reaction's speed at x_c (ISO 10218-1 reduced;
+    #                                      the estimate's x_c: not for the tau-observer)
 
     def __post_init__(self) -> None:
         if not isinstance(self.admittance, AdmittanceConfig):
@@ -375,7 +376,8 @@ class CollisionController:
         self._last_output = out
         reason = out.reason
         qd_d = out.joint_velocity
-        if out.engaged and math.isfinite(self.config.safe_speed_m_s):
+        if (out.engaged and math.isfinite(self.config.safe_speed_m_s) and self._point_ok
+                and self.config.contact_source == 'estimate'):
             qd_d, limited = self._safe_speed(qd_d)
             if limited and not reason:
                 reason = limited
@@ -388,14 +390,12 @@ class CollisionController:
                               out.contact_force, out.engaged, None, reason)
 
     def _safe_speed(self, qd_d: np.ndarray) -> tuple:
-        """qd_d scaled so that x_c (the latest good contact point; the contact body's origin
-        without one) moves at most ``safe_speed_m_s`` (ISO 10218-1's reduced speed), and why,
-        or '' when it was within."""
-        kin = self.kinematics
-        kin.set_joint_positions(self._q)
-        point = (self._point if self._point_ok else
-                 kin.point_position([0.0, 0.0, 0.0]))
-        speed = float(np.linalg.norm(kin.contact_jacobian(self._q, point) @ qd_d))
+        """qd_d scaled so that x_c (the latest good contact point) moves at most
+        ``safe_speed_m_s`` (ISO 10218-1's reduced speed), and why, or '' when it was within.
+        The tau-observer knows no contact point: its reaction is bounded by the joints'
+        ``velocity_limit`` only."""
+        point = self._point
+        speed = float(np.linalg.norm(self.kinematics.contact_jacobian(self._q, point) @ qd_d))
         if speed <= self.config.safe_speed_m_s:
             return qd_d, ''
         scale = self.config.safe_speed_m_s / speed

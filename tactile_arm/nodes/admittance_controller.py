@@ -51,7 +51,7 @@ from tactile_arm.ros import raw_inputs, raw_outputs
 from tactile_arm.ros.conversions import to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.polled import newest_waiting, PolledSubscription
+from tactile_arm.ros.polled import PolledSubscription, take_waiting
 from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, SENSOR, STREAM
 from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.sim.driver_config import CONTROL_RATE_HZ
@@ -69,6 +69,7 @@ ESTIMATE_REFUSALS = tuple(
                                       'no_joint_state', 'off_surface')])
 LATENCY_SAMPLES = 100_000         # sensing-to-command latencies kept for the percentiles
 STATES_WAITING_MAX = 100          # newer joint states looked at behind one (the SENSOR depth)
+BEHIND_STATES = 5                 # more waiting than this (10 ms at 500 Hz): a stall, skip them
 COMMAND_NOW = 1 << 30             # the next joint state gets a command
 TORQUES_PER_STATE = 100           # /joint_torques taken at most at one joint state (its depth)
 
@@ -86,6 +87,7 @@ class AdmittanceController(Node):
         self.controller = CollisionController(controller_config(p), self.kinematics)
         self.joint_names = list(self.kinematics.joints)
         self.counts = diag.Counts()
+        self._warned: Dict[str, float] = {}        # monotonic time of the last warning, by kind
         self._index_cache: Dict[Tuple[str, ...], Optional[List[int]]] = {}
         self._last_stamp = None
         self._since_command = COMMAND_NOW     # joint states since the last command
@@ -152,9 +154,13 @@ class AdmittanceController(Node):
 
     # --- inputs ------------------------------------------------------------------------------
     def reject(self, key: str, message: str) -> None:
+        """Count a refused input and warn, throttled for each kind apart (rclpy's throttle is
+        per call site: one kind of refusal would hide the others)."""
         self.counts[key] += 1
-        self.get_logger().warn(f'{message} (x{self.counts[key]})',
-                               throttle_duration_sec=WARN_THROTTLE_S)
+        now = time.monotonic()
+        if now - self._warned.get(key, -WARN_THROTTLE_S) >= WARN_THROTTLE_S:
+            self._warned[key] = now
+            self.get_logger().warn(f'{message} (x{self.counts[key]})')
 
     def _indices(self, names: Sequence[str]) -> Optional[List[int]]:
         key = tuple(names)
@@ -166,11 +172,20 @@ class AdmittanceController(Node):
         return self._index_cache[key]
 
     def joint_states_callback(self, buffer: bytes) -> None:
-        # behind (a stall of the machine): step on the newest state waiting, not on each of
-        # the old ones before it (ros2_control's read takes the latest state); counted
-        buffer, skipped = newest_waiting(self.joint_state_sub, buffer, STATES_WAITING_MAX)
-        if skipped:
-            self.counts['joint_states_passed_over'] += skipped
+        # Behind by more than BEHIND_STATES (a stall of the machine): step on the newest state
+        # waiting and pass over the older ones, counted (ros2_control's read takes the latest
+        # state). A few waiting (a burst) are stepped in order, as the batch steps each.
+        newer = take_waiting(self.joint_state_sub, STATES_WAITING_MAX)
+        if len(newer) > BEHIND_STATES:
+            self.counts['joint_states_passed_over'] += len(newer)
+            self.joint_state(newer[-1], len(newer))
+            return
+        self.joint_state(buffer, 0)
+        for waiting in newer:
+            self.joint_state(waiting, 0)
+
+    def joint_state(self, buffer: bytes, skipped: int) -> None:
+        """One joint state (``skipped``: how many older ones were passed over before it)."""
         try:
             msg = self._joint_state_reader.read(buffer)
         except raw_inputs.CdrError as exc:

@@ -18,6 +18,8 @@ import sys
 from typing import Callable, List, Sequence, Tuple
 
 from tactile_arm.ros.node_main import CONFIG_ERROR, run_nodes
+from tactile_arm.ros.parameters import (
+    check_params_files, load_params_file, ParameterError, params_files)
 
 NODE_CLASSES = {
     'arm_driver': 'tactile_arm.nodes.arm_driver:ArmDriver',
@@ -57,7 +59,16 @@ def node_factory(executable: str, cli_args: List[str]) -> Callable:
 
     def build():
         node_class = getattr(importlib.import_module(module), cls)
-        return node_class(cli_args=cli_args)
+        files = params_files([executable] + cli_args)
+        for path in files:
+            load_params_file(path)          # ParameterError: one line, exit 2
+        node = node_class(cli_args=cli_args)
+        try:
+            check_params_files(files, [node.get_fully_qualified_name()])
+        except ParameterError:
+            node.destroy_node()
+            raise
+        return node
     return build
 
 

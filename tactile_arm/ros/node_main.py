@@ -10,7 +10,8 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from tactile_arm.ros.parameters import ParameterError
+from tactile_arm.ros.parameters import (
+    check_params_files, load_params_file, ParameterError, params_files, unknown_parameters)
 
 CONFIG_ERROR = 2
 
@@ -56,15 +57,39 @@ def run_nodes(factories: Sequence[Callable[[], Node]], name: str,
     # a callback: the executor logged either as a FATAL exception with its traceback.
     stop = _StopRequest()
     stop.install()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    log = rclpy.logging.get_logger(name)
+    files = params_files(args)
+    try:
+        for path in files:          # a missing or broken file: one line, not rcl's traceback
+            load_params_file(path)
+    except ParameterError as exc:
+        log.fatal(f'cannot start: {exc}')
+        return CONFIG_ERROR
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as exc:         # e.g. a malformed -p or remap
+        log.fatal(f'cannot start: bad ROS arguments: {str(exc).splitlines()[0]}')
+        return CONFIG_ERROR
     nodes: List[Node] = []
     try:
         for factory in factories:
             try:
-                nodes.append(factory())
+                node = factory()
+                nodes.append(node)
+                unknown = unknown_parameters(node)
+                if unknown:
+                    raise ParameterError(
+                        f'{node.get_fully_qualified_name()} has no parameter '
+                        + ', '.join(unknown) + ' (`tactile-arm param specs '
+                        f'{node.get_name()}` lists them)')
             except (ParameterError, ValueError, FileNotFoundError) as exc:
-                rclpy.logging.get_logger(name).fatal(f'cannot start: {exc}')
+                log.fatal(f'cannot start: {exc}')
                 return CONFIG_ERROR
+        try:
+            check_params_files(files, [n.get_fully_qualified_name() for n in nodes])
+        except ParameterError as exc:
+            log.fatal(f'cannot start: {exc}')
+            return CONFIG_ERROR
         executor = EventsExecutor() if events_executor else SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)

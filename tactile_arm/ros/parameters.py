@@ -1,6 +1,6 @@
 """Declare a node's ParamSpecs as ROS parameters with descriptors, ranges and validation."""
 
-from typing import Any, Callable, Dict, Iterable, List, Optional
+from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence
 
 from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult)
@@ -112,3 +112,113 @@ def declare(node: Node, specs: Iterable[ParamSpec],
 
     node.add_on_set_parameters_callback(on_set)
     return values
+
+
+# --- what a user passed that no node takes (issue 11) --------------------------------------
+
+IGNORED_PREFIXES = ('qos_overrides.',)      # rclpy's own, declared only with the option on
+
+
+def _nearest(name: str, known: Iterable[str]) -> str:
+    import difflib
+    close = difflib.get_close_matches(name, sorted(known), n=1, cutoff=0.6)
+    return f' (did you mean {close[0]!r}?)' if close else ''
+
+
+def unknown_parameters(node: Node) -> List[str]:
+    """The parameters given to ``node`` (``-p``, a params file's section for it, ``--set``)
+    that it does not declare, each with the nearest one it does: a typo that would otherwise
+    start the node with the default."""
+    declared = set(node._parameters)                      # rclpy keeps them by name
+    given = getattr(node, '_parameter_overrides', {})
+    return [f'{name!r}{_nearest(name, declared)}' for name in sorted(given)
+            if name not in declared and not name.startswith(IGNORED_PREFIXES)]
+
+
+def params_files(args: Optional[Sequence[str]]) -> List[str]:
+    """The ``--params-file`` paths among the ROS arguments of a command line."""
+    import sys
+    argv = list(sys.argv if args is None else args)
+    files, in_ros = [], False
+    for i, a in enumerate(argv):
+        if a == '--ros-args':
+            in_ros = True
+        elif a == '--':
+            in_ros = False
+        elif in_ros and a == '--params-file' and i + 1 < len(argv):
+            files.append(argv[i + 1])
+    return files
+
+
+def load_params_file(path: str) -> Dict[str, Any]:
+    """A params file as rcl will read it, or ParameterError with a one-line reason (a missing
+    file, a YAML error with its line, a file that is not node sections of parameters)."""
+    import yaml
+    from pathlib import Path
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f'params file {path}: no such file')
+    try:
+        doc = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
+        raise ParameterError(f'params file {path}: not YAML{where}: {problem}') from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(f'params file {path}: cannot be read: {exc}') from None
+    if not isinstance(doc, dict) or not doc:
+        raise ParameterError(f'params file {path}: needs node sections '
+                             '("<node>: {ros__parameters: {...}}")')
+    return doc
+
+
+def _sections(doc: Dict[str, Any], prefix: str = '') -> List[str]:
+    """The node keys of a params file: 'name', '/ns/name', '/**', nested namespaces."""
+    out = []
+    for key, value in doc.items():
+        key = str(key)
+        if not isinstance(value, dict):
+            continue
+        full = f'{prefix}/{key.lstrip("/")}' if prefix else key
+        if 'ros__parameters' in value:
+            out.append(full)
+        else:
+            out.extend(_sections(value, full))
+    return out
+
+
+def section_applies(key: str, node_fqn: str) -> bool:
+    """Whether a params file's node key applies to the node (rcl's wildcards: ``*`` one
+    token, ``**`` any; a key without a leading slash names the node in any namespace)."""
+    import re
+    name = node_fqn.rsplit('/', 1)[-1]
+    if not key.startswith('/'):
+        if '/' not in key:
+            return _match(key, name)
+        key = '/' + key
+    pattern = re.escape(key).replace(r'/\*\*', '(/[^/]+)*').replace(r'\*\*', '.*') \
+        .replace(r'\*', '[^/]+')
+    return re.fullmatch(pattern, node_fqn) is not None
+
+
+def _match(key: str, name: str) -> bool:
+    import fnmatch
+    return key in ('*', '**') or fnmatch.fnmatchcase(name, key.replace('**', '*'))
+
+
+def check_params_files(files: Sequence[str], node_fqns: Sequence[str]) -> None:
+    """ParameterError when a params file given to these nodes has no section for any of them
+    (a misspelt node key drops the whole file), naming the nearest key."""
+    for path in files:
+        keys = _sections(load_params_file(path))
+        if not keys:
+            raise ParameterError(f'params file {path}: no "<node>: ros__parameters:" section')
+        if not any(section_applies(k, fqn) for k in keys for fqn in node_fqns):
+            names = [f.rsplit('/', 1)[-1] for f in node_fqns]
+            hint = ''
+            for k in keys:
+                hint = hint or _nearest(k.rsplit('/', 1)[-1], names)
+            raise ParameterError(
+                f'params file {path} has no section for {", ".join(node_fqns)}: its node keys '
+                f'are {", ".join(keys)}{hint}; nothing in it would be applied')

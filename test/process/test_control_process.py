@@ -50,6 +50,7 @@ class Watch:
         self.modes = []
         self.q1 = self.qd1 = math.nan
         self.t = 0.0
+        self.stamp = None
         self.cmd = None
         self.cmd_min_engaged = math.inf
         self.gauge = 0.0
@@ -74,6 +75,7 @@ class Watch:
 
     def on_state(self, msg):
         self.q1, self.qd1 = msg.position[0], msg.velocity[0]
+        self.stamp = msg.header.stamp          # an estimate is stamped like the state
         self.t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
     def on_command(self, msg):
@@ -157,7 +159,6 @@ def test_fail_safe_on_a_silent_estimate_and_nan_never_moves_the_arm(procs):
     with GraphProbe() as probe:
         w = Watch(probe)
         wrench_pub = probe.publisher(WrenchStamped, '/contact/wrench')
-        point_pub = probe.publisher(PointStamped, '/contact/point')
         teleop_pub = probe.publisher(Float64MultiArray, '/teleop/joint_velocity')
 
         def run(until, timeout, force=(0.0, 0.0, 0.0)):
@@ -165,14 +166,11 @@ def test_fail_safe_on_a_silent_estimate_and_nan_never_moves_the_arm(procs):
             end = time.monotonic() + timeout
             while time.monotonic() < end:
                 teleop_pub.publish(Float64MultiArray(data=AWAY))
-                if force is not None:
+                if force is not None:     # no contact: no point; stamped as the arm's state
                     msg = WrenchStamped()
-                    msg.header.frame_id = 'world'
+                    msg.header.frame_id, msg.header.stamp = 'world', w.stamp
                     msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = force
                     wrench_pub.publish(msg)
-                    point = PointStamped()
-                    point.header.frame_id = 'world'
-                    point_pub.publish(point)
                 probe.spin_for(0.01)
                 if until():
                     return True
@@ -447,5 +445,7 @@ def test_forged_estimates_are_refused_and_a_reaction_is_held_to_the_safe_speed(p
                 fastest = max(fastest, float(np.linalg.norm(v)))
         assert 'reactive' in w.modes, (w.modes, procs.log(controller)[-2000:])
         assert fastest == pytest.approx(0.25, rel=0.02), fastest   # not the admittance's
-    assert '/contact/wrench refused: ' in procs.log(controller)    # throttled: one kind
+    log = procs.log(controller)                 # throttled for each kind apart
+    assert 'beyond what the sensing can report' in log and 'outside the arm' in log
+    assert 'before the latest joint state' in log
     assert driver.poll() is None and controller.poll() is None

@@ -70,3 +70,51 @@ def test_arm_driver_start_positions_one_per_joint_of_the_scenario():
     assert '4 finite numbers' in check_driver_params(dict(whole, start_positions='1.55,0,0'))
     assert 'comma-separated' in check_driver_params(dict(whole, start_positions='1.55,x,0,0'))
     assert '4 finite numbers' in check_driver_params(dict(whole, start_positions='nan,0,0,0'))
+
+
+# --- params files and typos (issue 11) -----------------------------------------------------
+
+def test_params_files_are_found_among_the_ros_arguments_only():
+    from tactile_arm.ros.parameters import params_files
+    argv = ['node', '--params-file', 'not_ros.yaml', '--ros-args', '-p', 'a:=1',
+            '--params-file', 'a.yaml', '--', 'x', '--ros-args', '--params-file', 'b.yaml']
+    assert params_files(argv) == ['a.yaml', 'b.yaml']
+
+
+@pytest.mark.parametrize('key, node, applies', [
+    ('admittance_controller', '/admittance_controller', True),
+    ('admitance_controller', '/admittance_controller', False),
+    ('/**', '/ns/arm_driver', True),
+    ('/ns/arm_driver', '/ns/arm_driver', True),
+    ('/ns/arm_driver', '/arm_driver', False),
+    ('/*/arm_driver', '/ns/arm_driver', True),
+    ('arm_driver', '/ns/arm_driver', True),
+    ('/**/arm_driver', '/arm_driver', True),
+])
+def test_a_params_file_section_applies_as_rcl_matches_node_names(key, node, applies):
+    from tactile_arm.ros.parameters import section_applies
+    assert section_applies(key, node) is applies
+
+
+def test_broken_and_misaddressed_params_files_give_one_line_reasons(tmp_path):
+    from tactile_arm.ros.parameters import (
+        check_params_files, load_params_file, ParameterError)
+    cases = {'missing.yaml': None, 'syntax.yaml': 'a:\n  b: [1\n', 'list.yaml': '- 1\n',
+             'empty.yaml': ''}
+    reasons = {}
+    for name, text in cases.items():
+        if text is not None:
+            (tmp_path / name).write_text(text)
+        with pytest.raises(ParameterError) as err:
+            load_params_file(str(tmp_path / name))
+        reasons[name] = str(err.value)
+        assert '\n' not in reasons[name]
+    assert 'no such file' in reasons['missing.yaml']
+    assert 'not YAML at line 3' in reasons['syntax.yaml']
+    assert 'needs node sections' in reasons['list.yaml'] and 'needs node' in reasons['empty.yaml']
+    typo = tmp_path / 'typo.yaml'
+    typo.write_text('admitance_controller:\n  ros__parameters:\n    eps_c: 0.3\n')
+    with pytest.raises(ParameterError, match="did you mean 'admittance_controller'"):
+        check_params_files([str(typo)], ['/admittance_controller'])
+    check_params_files([str(typo)], ['/admitance_controller'])      # its own node: fine
+    check_params_files([str(ROOT / 'config' / 'arm_driver.yaml')], ['/arm_driver'])
