@@ -87,7 +87,7 @@ class AdmittanceController(Node):
         self.controller = CollisionController(controller_config(p), self.kinematics)
         self.joint_names = list(self.kinematics.joints)
         self.counts = diag.Counts()
-        self._warned: Dict[str, float] = {}        # monotonic time of the last warning, by kind
+        self._refusals = diag.Refusals(self.get_logger(), self.counts, WARN_THROTTLE_S)
         self._index_cache: Dict[Tuple[str, ...], Optional[List[int]]] = {}
         self._last_stamp = None
         self._since_command = COMMAND_NOW     # joint states since the last command
@@ -154,13 +154,7 @@ class AdmittanceController(Node):
 
     # --- inputs ------------------------------------------------------------------------------
     def reject(self, key: str, message: str) -> None:
-        """Count a refused input and warn, throttled for each kind apart (rclpy's throttle is
-        per call site: one kind of refusal would hide the others)."""
-        self.counts[key] += 1
-        now = time.monotonic()
-        if now - self._warned.get(key, -WARN_THROTTLE_S) >= WARN_THROTTLE_S:
-            self._warned[key] = now
-            self.get_logger().warn(f'{message} (x{self.counts[key]})')
+        self._refusals(key, message)          # counted; a warning throttled per kind
 
     def _indices(self, names: Sequence[str]) -> Optional[List[int]]:
         key = tuple(names)

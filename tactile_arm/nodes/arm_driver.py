@@ -90,6 +90,7 @@ class ArmDriver(Node):
             self.world.set_joint_positions(self.start_q)
         spec = self.world.spec
         self.counts = diag.Counts()
+        self._refusals = diag.Refusals(self.get_logger(), self.counts, WARN_THROTTLE_S)
         self.joint_names = list(spec.joints)
         rate = self.params['physics_rate_hz']
         self.dt = 1.0 / rate
@@ -228,9 +229,7 @@ class ArmDriver(Node):
         self.world.set_probe_target(p)
 
     def reject(self, key: str, message: str) -> None:
-        self.counts[key] += 1
-        self.get_logger().warn(f'{message} (x{self.counts[key]})',
-                               throttle_duration_sec=WARN_THROTTLE_S)
+        self._refusals(key, message)          # counted; a warning throttled per kind
 
     def reset_protective_stop_callback(self, request, response):
         was = self.world.protective_stop.latched

@@ -1,5 +1,6 @@
 """The arm driver as a separate process, driven the way a user drives it: the CLI."""
 
+import json
 import math
 import signal
 import time
@@ -269,3 +270,18 @@ def test_a_dead_commander_is_a_warning_and_the_protective_stop_is_start_time_onl
         assert status('arm_driver: protective stop').level == status().WARN
     assert 'protective_stop is false: the arm does NOT stop' in procs.log(unsafe)
     assert unsafe.poll() is None
+
+
+def test_bench_flood_runs_and_counts_the_refused_flood(procs, tmp_path):
+    """`tactile-arm bench flood` as a user runs it (short): its figures come from the driver's
+    own counts; the real-time figures are the benchmark's to print, not this test's."""
+    out = tmp_path / 'flood.json'
+    run = procs.run(tactile_arm_cmd() + ['bench', 'flood', '--duration', '3', '--rate', '1000',
+                                         '--kinds', 'nan', 'valid', '--json', str(out)],
+                    timeout=UP + 60)
+    assert run.returncode == 0, run.stdout + run.stderr
+    kinds = json.loads(out.read_text())['kinds']
+    assert kinds['nan']['refused'] > 100 and kinds['nan']['accepted'] == 0, kinds
+    assert kinds['valid']['accepted'] > 100 and kinds['valid']['refused'] == 0, kinds
+    assert kinds['nan']['flood_rate_hz'] > 500
+    assert 'driver RTF mean' in run.stdout
