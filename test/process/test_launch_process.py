@@ -109,3 +109,24 @@ def test_compose_runs_the_sensing_nodes_in_one_process_and_refuses_unknown_nodes
     bad = procs.run(tactile_arm_cmd() + ['launch', 'ur5e_taclink', '--compose',
                                          'taclink_camera,nobody'], timeout=60)
     assert bad.returncode == 2 and 'no node nobody in this launch' in bad.stderr
+
+
+@pytest.mark.parametrize('scenario', ['ur5e_taclink', 'whole_arm_collision'])
+def test_ctrl_c_on_a_busy_graph_stops_every_node_without_a_traceback(procs, scenario):
+    """Three Ctrl-Cs of a graph pressing its contact (teleop's press cycle): rc 0 each time,
+    and no node logs a FATAL exception or a traceback while stopping (issue 11)."""
+    profile = ('press_cycle.yaml' if scenario == 'ur5e_taclink'
+               else 'whole_arm_press_cycle.yaml')
+    for k in range(3):
+        launch = procs.start(tactile_arm_cmd() + ['launch', scenario, 'teleop:=true', '--set',
+                                                  f'teleop.profile_file={profile}'],
+                             name=f'launch{k}')
+        with GraphProbe() as probe:
+            states = probe.collect(JointState, '/joint_states')
+            assert probe.spin_until(lambda: len(states) > 500, 60.0), procs.log(launch)
+            probe.spin_for(1.0 + 0.7 * k)         # stop at another phase of the press
+        os.kill(launch.pid, signal.SIGINT)
+        assert launch.wait(30) == 0, procs.log(launch)[-3000:]
+        log = procs.log(launch)
+        assert 'FATAL' not in log and 'Traceback' not in log, log[-3000:]
+        assert '[launch] stopped ' in log
