@@ -71,6 +71,7 @@ LATENCY_SAMPLES = 100_000         # sensing-to-command latencies kept for the pe
 STATES_WAITING_MAX = 100          # newer joint states looked at behind one (the SENSOR depth)
 BEHIND_STATES = 5                 # more waiting than this (10 ms at 500 Hz): a stall, skip them
 COMMAND_NOW = 1 << 30             # the next joint state gets a command
+TWO_SOURCES_RESETS = 3            # state time jumping back this often in 1 s: two drivers
 TORQUES_PER_STATE = 100           # /joint_torques taken at most at one joint state (its depth)
 
 
@@ -88,6 +89,8 @@ class AdmittanceController(Node):
         self.joint_names = list(self.kinematics.joints)
         self.counts = diag.Counts()
         self._refusals = diag.Refusals(self.get_logger(), self.counts, WARN_THROTTLE_S)
+        self._time_resets: Deque[float] = deque()     # wall times the state time jumped back
+        self._two_sources_until = -1.0
         self._index_cache: Dict[Tuple[str, ...], Optional[List[int]]] = {}
         self._last_stamp = None
         self._since_command = COMMAND_NOW     # joint states since the last command
@@ -204,8 +207,12 @@ class AdmittanceController(Node):
                                              msg.position[idx], msg.velocity[idx], effort)
         if reason == 'time_reset':
             self._since_command = COMMAND_NOW
-            self.get_logger().warn('joint state time went backwards (world reset?): the '
-                                   'controller restarts')
+            self.counts['joint_states_time_resets'] += 1
+            if self._two_sources(time.monotonic()):
+                self.reject('joint_states_two_sources', self.two_sources_message())
+            else:
+                self.get_logger().warn('joint state time went backwards (world reset?): the '
+                                       'controller restarts')
         elif reason is not None:
             self.reject(f'joint_states_{reason}', f'/joint_states: {reason} refused')
         if repeated:
@@ -312,8 +319,33 @@ class AdmittanceController(Node):
         return response
 
     # --- the control step --------------------------------------------------------------------
+    def _two_sources(self, now: float) -> bool:
+        """A time reset now; True when they come TWO_SOURCES_RESETS or more within 1 s: two
+        streams of /joint_states interleaved (two drivers on one domain), not a world reset.
+        The arm is then held (zero velocity) until a second passes without one."""
+        resets = self._time_resets
+        resets.append(now)
+        while resets and now - resets[0] > 1.0:
+            resets.popleft()
+        if len(resets) >= TWO_SOURCES_RESETS:
+            self._two_sources_until = now + 1.0
+            return True
+        return False
+
+    def two_sources_message(self) -> str:
+        who = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in
+                      self.get_publishers_info_by_topic('/joint_states')
+                      if 'UNKNOWN' not in i.node_name})
+        return (f'/joint_states from {len(who)} publishers ({", ".join(who)}): their times '
+                f'interleave ({len(self._time_resets)} jumps back in 1 s); two drivers on one '
+                'domain? holding zero velocity')
+
     def control_step(self, stamp: Tuple[int, int]) -> None:
         step = self.controller.command(time.monotonic())
+        if time.monotonic() < self._two_sources_until:     # two arms' states: no motion
+            zero = np.zeros(len(self.joint_names))
+            step = ControllerStep(zero, 'refused', zero, 0.0, step.engaged, None,
+                                  'two sources of /joint_states: holding zero velocity')
         command = self.command_msg.serialize(step.joint_velocity)
         self.command_pub.publish(command)
         if self._estimate_ns is not None:        # the first command after a new estimate
@@ -378,9 +410,11 @@ class AdmittanceController(Node):
             contact_level, contact_msg = diag.OK, 'ok'
         refused = sum(v for k, v in c.items() if k.startswith(('joint_states_', 'operator_',
                                                                'joint_torques_'))
-                      and k not in ('joint_states', 'joint_states_passed_over'))
+                      and k not in ('joint_states', 'joint_states_passed_over',
+                                    'joint_states_time_resets'))
         tau_c = step.external_torque if step is not None else [0.0]
         qd_d = step.joint_velocity if step is not None else [0.0]
+        two_sources = time.monotonic() < self._two_sources_until
         age = wd.age(t)
         statuses = [
             diag.status('admittance_controller: control',
@@ -400,11 +434,15 @@ class AdmittanceController(Node):
                          'fail_safe': wd.tripped, 'fail_safe_trips': wd.trips,
                          'received': c['contact_estimates'],
                          **{k[len('contact_'):]: c[k] for k in ESTIMATE_REFUSALS}}),
-            diag.status('admittance_controller: inputs', diag.WARN if refused else diag.OK,
-                        f'{refused} refused inputs' if refused else 'ok',
+            diag.status('admittance_controller: inputs',
+                        diag.ERROR if two_sources else (diag.WARN if refused else diag.OK),
+                        self.two_sources_message() if two_sources else (
+                            f'{refused} refused inputs' if refused else 'ok'),
                         {'joint_states': c['joint_states'],
                          # newer states were waiting: stepped on the newest (behind)
                          'joint_states_passed_over': c['joint_states_passed_over'],
+                         'joint_states_time_resets': c['joint_states_time_resets'],
+                         'joint_states_two_sources': c['joint_states_two_sources'],
                          'joint_states_refused': c['joint_states_wrong_joints']
                          + c['joint_states_non_finite'] + c['joint_states_malformed'],
                          'operator_age_ms': (1e3 * ctl.operator_age()

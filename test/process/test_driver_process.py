@@ -285,3 +285,46 @@ def test_bench_flood_runs_and_counts_the_refused_flood(procs, tmp_path):
     assert kinds['valid']['accepted'] > 100 and kinds['valid']['refused'] == 0, kinds
     assert kinds['nan']['flood_rate_hz'] > 500
     assert 'driver RTF mean' in run.stdout
+
+
+def test_a_controller_holds_zero_velocity_on_two_interleaved_joint_state_streams(procs):
+    """Issue 11 item 7, the consumer's half: two /joint_states streams (a second driver on the
+    domain; here a probe with another arm, 10 s behind this one's clock) make the controller
+    hold zero velocity with an ERROR naming the publishers."""
+    first = _start_driver(procs)
+    controller = procs.start(tactile_arm_cmd() + [
+        'run', 'admittance_controller', '--ros-args', '-p', 'diagnostics_period_s:=0.2',
+        '-r', '/contact/wrench:=/ground_truth/contact_wrench',
+        '-r', '/contact/point:=/ground_truth/contact_point'], name='controller')
+    with GraphProbe() as probe:
+        states = probe.collect(JointState, '/joint_states')
+        diags = probe.collect(DiagnosticArray, '/diagnostics')
+        commands = probe.collect(JointState, '/admittance_controller/commanded_velocity')
+        operator = probe.publisher(Float64MultiArray, '/teleop/joint_velocity')
+        away = Float64MultiArray(data=[-0.1, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+        def moving():
+            operator.publish(away)
+            return len(states) > 10 and commands and commands[-1].velocity[0] < -0.05
+        assert probe.spin_until(moving, UP), procs.log(controller)
+        assert probe.spin_until(
+            lambda: _diag_values(diags, 'admittance_controller: inputs')[1] is not None, UP)
+        values, status = _diag_values(diags, 'admittance_controller: inputs')
+        assert status.level == status.OK, status.message
+        pub = probe.publisher(JointState, '/joint_states')
+        names = list(states[-1].name)
+        end = time.monotonic() + 3.0
+        while time.monotonic() < end:
+            other = JointState(name=names, position=[0.3] * 6, velocity=[0.0] * 6,
+                               effort=[0.0] * 6)
+            ns = probe.node.get_clock().now().nanoseconds - 10 * 10 ** 9
+            other.header.stamp.sec, other.header.stamp.nanosec = ns // 10 ** 9, ns % 10 ** 9
+            pub.publish(other)
+            operator.publish(away)                 # the operator still asks to move
+            probe.spin_for(0.01)
+        values, status = _diag_values(diags, 'admittance_controller: inputs')
+        assert status.level == status.ERROR and 'two drivers on one domain' in status.message, \
+            status.message
+        assert int(values['joint_states_two_sources']) > 10
+        assert all(not any(c.velocity) for c in commands[-20:])      # held at zero
+    assert controller.poll() is None and first.poll() is None
