@@ -13,18 +13,22 @@ CHILD = r'''
 import os, sys, threading
 from tactile_arm.scheduling import set_thread_priority
 early = threading.Event(); stop = threading.Event()
-t = threading.Thread(target=lambda: (early.set(), stop.wait())); t.start(); early.wait()
+t = threading.Thread(target=lambda: (early.set(), stop.wait()), daemon=True)
+t.start(); early.wait()
 got = set_thread_priority(int(sys.argv[1]))
 later = []
 t2 = threading.Thread(target=lambda: later.append(
     (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)))
 t2.start(); t2.join()
 def policy(tid):
-    fields = open(f'/proc/self/task/{tid}/stat').read().rsplit(')', 1)[1].split()
+    try:
+        fields = open(f'/proc/self/task/{tid}/stat').read().rsplit(')', 1)[1].split()
+    except OSError:         # a thread that ended (t2) may still be listed a moment
+        return None
     return int(fields[38]), int(fields[37])        # policy, rt_priority (stat fields 41, 40)
-threads = sorted(policy(tid) for tid in os.listdir('/proc/self/task'))
+threads = sorted(p for p in (policy(tid) for tid in os.listdir('/proc/self/task')) if p)
 stop.set(); t.join()
-print(got.policy, got.priority, repr(got.error), threads, later)
+print(got.policy, got.priority, repr(got.error), threads[:2], later)
 '''
 
 
