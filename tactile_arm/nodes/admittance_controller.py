@@ -265,6 +265,10 @@ class AdmittanceController(Node):
                         f'{msg.header.frame_id!r} refused: the controller needs "world"')
             return
         p = msg.point
+        if p.x == 0.0 and p.y == 0.0 and p.z == 0.0:
+            # the driver's ground truth without a contact (zeros, with a zero force): no point
+            self.counts['contact_point_none'] += 1
+            return
         stamp = raw_inputs.seconds(msg.header.stamp.sec, msg.header.stamp.nanosec)
         reason = self.controller.contact_point((p.x, p.y, p.z), stamp)
         if reason == 'no_joint_state':
