@@ -22,6 +22,16 @@ _DOMAIN_BASE = random.Random(os.getpid() ^ int(time.time())).randrange(0, 200)
 _domain_counter = [0]
 
 
+def can_fifo() -> bool:
+    """Whether this process may use SCHED_FIFO (root, CAP_SYS_NICE or an rtprio limit)."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except PermissionError:
+        return False
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return True
+
+
 def tactile_arm_cmd() -> List[str]:
     """The CLI as a user runs it (the venv's console script)."""
     script = VENV_BIN / 'tactile-arm'

@@ -2,6 +2,7 @@
 
 from rclpy.node import Node
 
+from tactile_arm.ros import diagnostics as diag
 from tactile_arm.scheduling import Scheduling, set_thread_priority
 
 
@@ -20,7 +21,6 @@ def apply_thread_priority(node: Node, priority: int) -> Scheduling:
 
 def scheduling_status(name: str, got: Scheduling):
     """``<name>: scheduling`` for /diagnostics: WARN when the asked priority was refused."""
-    from tactile_arm.ros import diagnostics as diag
     return diag.status(f'{name}: scheduling', diag.WARN if got.error else diag.OK, got.text,
                        {'policy': got.policy, 'priority': got.priority,
                         'thread_priority': got.asked})

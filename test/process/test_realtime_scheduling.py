@@ -8,21 +8,12 @@ from pathlib import Path
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 
-from conftest import tactile_arm_cmd
+from conftest import can_fifo, tactile_arm_cmd
 from ros_probe import GraphProbe
 from tactile_arm.ros import diagnostics as diag
 
 pytestmark = pytest.mark.process
 UP = 40.0
-
-
-def _can_fifo() -> bool:
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
-    except PermissionError:
-        return False
-    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    return True
 
 
 def _node_threads(group: int, node: str):
@@ -57,7 +48,7 @@ def test_the_chain_nodes_run_all_their_threads_under_sched_fifo(procs):
     for key, (node, args) in runs.items():
         ros_args = ['--ros-args', '-r', f'__node:={key}'] + args
         started[key] = procs.start(tactile_arm_cmd() + ['run', node] + ros_args, name=key)
-    fifo = _can_fifo()
+    fifo = can_fifo()
     with GraphProbe() as probe:
         diags = probe.collect(DiagnosticArray, '/diagnostics')
         seen = {}

@@ -6,6 +6,7 @@ import sys
 
 import pytest
 
+from conftest import can_fifo
 from tactile_arm import scheduling
 from tactile_arm.params import validate
 
@@ -32,15 +33,6 @@ print(got.policy, got.priority, repr(got.error), threads[:2], later)
 '''
 
 
-def _can_fifo() -> bool:
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
-    except PermissionError:
-        return False
-    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    return True
-
-
 def _child(priority: int) -> str:
     out = subprocess.run([sys.executable, '-c', CHILD, str(priority)], capture_output=True,
                          text=True, timeout=60)
@@ -48,7 +40,7 @@ def _child(priority: int) -> str:
     return out.stdout.strip()
 
 
-@pytest.mark.skipif(not _can_fifo(), reason='no CAP_SYS_NICE / rtprio limit here')
+@pytest.mark.skipif(not can_fifo(), reason='no CAP_SYS_NICE / rtprio limit here')
 def test_every_thread_and_every_later_thread_gets_the_fifo_priority():
     out = _child(37)
     # both threads that existed, and the thread started afterwards (inherited)
