@@ -407,7 +407,8 @@ class AdmittanceController(Node):
             contact_level, contact_msg = diag.ERROR, status.message if status else 'fail-safe'
         elif status is not None and status.hold:
             contact_level, contact_msg = diag.WARN, status.message
-        elif any(c[k] for k in ESTIMATE_REFUSALS):
+        elif any(c[k] for k in ESTIMATE_REFUSALS if not k.endswith('no_joint_state')):
+            # bad estimates; the ones that came before the first joint state are only counted
             contact_level, contact_msg = diag.WARN, (
                 f'{sum(c[k] for k in ESTIMATE_REFUSALS)} refused estimates (see counts)')
         else:
