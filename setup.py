@@ -6,18 +6,12 @@ from setuptools import find_packages, setup
 
 package_name = 'tactile_arm'
 
-# One executable per node (the ament layout puts them in lib/tactile_arm).
-NODE_EXECUTABLES = {
-    'arm_driver': 'tactile_arm.nodes.arm_driver:main',
-    'taxel_skin': 'tactile_arm.nodes.taxel_skin:main',
-    'torque_sensors': 'tactile_arm.nodes.torque_sensors:main',
-    'force_estimator': 'tactile_arm.nodes.force_estimator:main',
-    'taclink_camera': 'tactile_arm.nodes.taclink_camera:main',
-    'admittance_controller': 'tactile_arm.nodes.admittance_controller:main',
-    'teleop': 'tactile_arm.nodes.teleop:main',
-}
+# One executable per node (the ament layout puts them in lib/tactile_arm). Each entry installs
+# the stop request before it imports its node (tactile_arm/node_entry.py).
+NODE_EXECUTABLES = ['arm_driver', 'taxel_skin', 'torque_sensors', 'force_estimator',
+                    'taclink_camera', 'admittance_controller', 'teleop']
 # not a node: several of them in one process (`tactile-arm launch <scenario> --compose`)
-CONTAINER = 'container = tactile_arm.nodes.container:main'
+CONTAINER = 'container'
 
 setup(
     name=package_name,
@@ -41,7 +35,8 @@ setup(
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={
-        'console_scripts': [f'{name} = {target}' for name, target in NODE_EXECUTABLES.items()]
-        + [CONTAINER, 'tactile-arm = tactile_arm.cli.main:main'],
+        'console_scripts': [f'{name} = tactile_arm.node_entry:{name}'
+                            for name in NODE_EXECUTABLES + [CONTAINER]]
+        + ['tactile-arm = tactile_arm.cli.main:main'],
     },
 )

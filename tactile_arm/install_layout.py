@@ -32,7 +32,7 @@ def link_executables(prefix: Path) -> list:
 
 
 def main() -> int:
-    prefix = Path(sys.argv[1] if len(sys.argv) > 1 else sys.prefix)
+    prefix = Path(sys.argv[1] if len(sys.argv) > 1 else sys.prefix).resolve()
     names = link_executables(prefix)
     print(f'install_layout: {len(names)} executables in {prefix / "lib" / "tactile_arm"}')
     return 0

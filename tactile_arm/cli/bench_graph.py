@@ -215,7 +215,7 @@ class Observer:
                 continue
             # best effort (but transient local where the publishers latch): a reliable reader
             # would cost every high-rate publisher about 50 us a message
-            qos = matching_qos(self.node, topic, 'best_effort')
+            qos = matching_qos(self.node, topic, 'best_effort', live=True)
             if topic == '/diagnostics':
                 cb = self._diagnostics_callback
                 self.subscribed[topic] = self.node.create_subscription(

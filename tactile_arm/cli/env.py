@@ -35,6 +35,19 @@ def proc_stat(pid: int) -> Optional[Tuple[int, float]]:
     return int(fields[1]), (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def catches_signal(pid: int, sig: int) -> Optional[bool]:
+    """Whether process ``pid`` has a handler installed for ``sig`` (``SigCgt`` of
+    ``/proc/<pid>/status``); None if that cannot be read (no procfs, the process is gone)."""
+    try:
+        with open(f'/proc/{pid}/status') as fh:
+            for line in fh:
+                if line.startswith('SigCgt:'):
+                    return bool(int(line.split()[1], 16) & (1 << (sig - 1)))
+    except (FileNotFoundError, ProcessLookupError, ValueError, IndexError):
+        pass
+    return None
+
+
 def proc_cpu_seconds(pid: int) -> float:
     """CPU seconds (user + system) the process ``pid`` has used (FileNotFoundError if gone)."""
     stat = proc_stat(pid)

@@ -21,12 +21,13 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
-from tactile_arm.cli.env import child_env
+from tactile_arm.cli.env import catches_signal, child_env
 from tactile_arm.resources import launch_path, share_dir
 
 COLOURS = ('\033[36m', '\033[33m', '\033[35m', '\033[32m', '\033[34m', '\033[91m', '\033[96m')
 RESET = '\033[0m'
 STOP_GRACE_S = 5.0
+STOP_HANDLER_WAIT_S = 2.0   # s: a process just started gets this long to install its handler
 
 
 class LaunchError(ValueError):
@@ -229,8 +230,22 @@ class ProcessGroup:
                 return name, code
         return None
 
+    def wait_for_stop_handlers(self, timeout: float) -> None:
+        """Wait (at most ``timeout`` s) until every running process has installed its stop
+        handler. A Python process is killed by a SIGINT that comes before its program has run
+        (interpreter start-up, about 0.1 s, more on a loaded machine), with a "Fatal Python
+        error" and a traceback; every tactile_arm executable catches SIGTERM as its first step
+        (tactile_arm/node_entry.py), so SigCgt says when a stop is safe."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if all(p.poll() is not None or catches_signal(p.pid, signal.SIGTERM) is not False
+                   for p in self.procs.values()):
+                return
+            self.pump(0.01)
+
     def stop(self) -> Dict[str, int]:
         """SIGINT to all, then SIGTERM, then SIGKILL for the stubborn; returns exit codes."""
+        self.wait_for_stop_handlers(STOP_HANDLER_WAIT_S)
         for sig, grace in ((signal.SIGINT, STOP_GRACE_S), (signal.SIGTERM, 2.0),
                            (signal.SIGKILL, 2.0)):
             alive = [p for p in self.procs.values() if p.poll() is None]
@@ -249,6 +264,19 @@ class ProcessGroup:
 
 
 RECORDER_START_S = 10.0
+RECORDER_NODE = 'bag_recorder'      # tactile_arm.ros.bag_recorder.RecorderOptions.node_name
+
+
+def hold_for_recorder(nodes: List[NodeAction]) -> None:
+    """With ``--record``: the driver holds the world at t = 0 until the recorder subscribes to
+    /joint_states (``start_after_subscriber``). Discovery between the recorder and a node that
+    has just started takes up to 2.5 s on this 2-core machine while the others import; the
+    publishers keep 1 s of history for a recorder that joins late (``qos.published``), and
+    with the world held until the recorder listens, every stream the world drives starts in
+    the bag from its first message (issue 11). ``--set`` can still override it."""
+    for n in nodes:
+        if n.executable == 'arm_driver':
+            n.params.append(('start_after_subscriber', RECORDER_NODE))
 
 
 def record_command(directory: str, compression: str) -> List[str]:
@@ -283,6 +311,8 @@ def launch_main(args) -> int:
             launch_args[k] = v
         path = launch_path(args.scenario)
         nodes = parse_launch(path, launch_args)
+        if args.record:
+            hold_for_recorder(nodes)
         apply_overrides(nodes, args.set)
         from tactile_arm.resources import prefix_dir
         exe_dir = prefix_dir() / 'lib' / 'tactile_arm'
@@ -302,7 +332,8 @@ def launch_main(args) -> int:
         return 0
     colour = args.color == 'always' or (args.color == 'auto' and sys.stdout.isatty())
     group = ProcessGroup(colour)
-    stop_requested = []
+    from tactile_arm.stopping import PROCESS_STOP
+    stop_requested = [PROCESS_STOP.signal] if PROCESS_STOP.requested else []   # while importing
 
     def on_signal(signum, _frame) -> None:
         stop_requested.append(signum)
@@ -322,6 +353,8 @@ def launch_main(args) -> int:
                 print(f'tactile-arm launch: {error}', file=sys.stderr, flush=True)
                 return 1
         for name, cmd in commands:
+            if stop_requested:          # Ctrl-C before every node was started
+                break
             group.start(name, cmd, env)
         print(f'[launch] {args.scenario}: started {", ".join(group.procs)}'
               + (f'; recording to {args.record}' if recorder else ''), flush=True)

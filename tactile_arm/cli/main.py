@@ -167,6 +167,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[List[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ['launch']:
+        # Ctrl-C while the CLI still imports its sub-commands (seconds on a loaded machine)
+        # is a stop request too: launch then starts nothing and exits 0, without a traceback
+        from tactile_arm.stopping import PROCESS_STOP
+        PROCESS_STOP.install()
     ensure_ament_prefix()
     args = build_parser().parse_args(argv)
     if args.command == 'run':

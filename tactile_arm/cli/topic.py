@@ -108,8 +108,10 @@ def wait_for_type(node, topic: str, timeout: float) -> Optional[str]:
         rclpy.spin_once(node, timeout_sec=0.05)
 
 
-def matching_qos(node, topic: str, reliability: str = 'auto'):
-    """A subscription QoS that matches the topic's publishers (reliable only if all are)."""
+def matching_qos(node, topic: str, reliability: str = 'auto', live: bool = False):
+    """A subscription QoS that matches the topic's publishers (reliable only if all are;
+    transient local only if all are, as ``ros2 topic echo`` does: a late joiner then gets the
+    history they keep). ``live``: volatile, only what is published from now on (for rates)."""
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     infos = node.get_publishers_info_by_topic(topic)
     qos = QoSProfile(depth=100)
@@ -120,8 +122,8 @@ def matching_qos(node, topic: str, reliability: str = 'auto'):
         qos.reliability = ReliabilityPolicy.BEST_EFFORT
     else:
         qos.reliability = ReliabilityPolicy.RELIABLE
-    if infos and all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                     for i in infos):
+    if not live and infos and all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                                  for i in infos):
         qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
     return qos
 
@@ -203,7 +205,7 @@ def hz(args) -> int:
         cls = import_type(type_name)
         node.create_subscription(cls, args.topic,
                                  lambda _msg: stamps.append(time.monotonic()),
-                                 matching_qos(node, args.topic), raw=True)
+                                 matching_qos(node, args.topic, live=True), raw=True)
         start = time.monotonic()
         last_print = start
         while not args.duration or time.monotonic() - start < args.duration:

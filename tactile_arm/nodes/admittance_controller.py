@@ -52,7 +52,7 @@ from tactile_arm.ros.conversions import to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import PolledSubscription, take_waiting
-from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, SENSOR, STREAM
+from tactile_arm.ros.qos import COMMAND, DIAGNOSTICS, for_rate, LATCHED, SENSOR, STREAM
 from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.sim.driver_config import CONTROL_RATE_HZ
 
@@ -113,7 +113,7 @@ class AdmittanceController(Node):
         self.mode_pub = self.create_publisher(String, '~/mode', LATCHED)
         self.commanded_pub = self.create_publisher(JointState, '~/commanded_velocity',
                                                    for_rate(STREAM, command_rate))
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS)
         self.joint_state_sub = self.create_subscription(
             JointState, '/joint_states', self.joint_states_callback, SENSOR, raw=True)
         self.teleop_sub = self.create_subscription(

@@ -42,7 +42,7 @@ from tactile_arm.ros.conversions import point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import PolledSubscription
-from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, STREAM
+from tactile_arm.ros.qos import COMMAND, DIAGNOSTICS, for_rate, LATCHED, PUBLISHED_STREAM, STREAM
 from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.sim.driver_config import (
     ARM_DRIVER_PARAMS, check_driver_params, start_positions, steps_per, world_config)
@@ -120,12 +120,12 @@ class ArmDriver(Node):
             PointStamped, '/ground_truth/contact_point', truth_qos)
         self.patch_pubs = {p: self.create_publisher(PointCloud2, f'/sim/skin/{p}/contacts',
                                                     sensor_qos) for p in spec.patches}
-        self.nodes_pub = (self.create_publisher(PointCloud2, '/sim/taclink/nodes', STREAM)
+        self.nodes_pub = (self.create_publisher(PointCloud2, '/sim/taclink/nodes', PUBLISHED_STREAM)
                           if len(self.world.skin_body_ids) else None)
         self.probe_pub = (self.create_publisher(PointStamped, '/ground_truth/probe_position',
                                                 truth_qos) if spec.probe_joints else None)
         self.stop_pub = self.create_publisher(Bool, '~/protective_stop', LATCHED)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS)
 
         self.lockstep = self.params['mode'] == 'lockstep'
         if self.lockstep:       # a command advances the world: a callback for each
@@ -153,17 +153,19 @@ class ArmDriver(Node):
         self.overruns = 0
         self._lateness: List[float] = []        # wall s each step was ready after it was due
         self._last_command_wall = time.monotonic()
-        self.publish_state()
-        self.publish_stop_state()
-        if self.lockstep:
-            self.timer = self.create_timer(0.05, self.lockstep_timeout_callback)
+        self.timer = None
+        self.waiting_for = self.params['start_after_subscriber']
+        steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        if self.waiting_for:    # the start gate: the world holds until that node listens
+            self._gate_end = time.monotonic() + self.params['start_timeout_s']
+            self.gate_timer = self.create_timer(0.02, self.start_gate_callback, clock=steady)
+            self.get_logger().info(f'holding the world at t = 0 until {self.waiting_for} '
+                                   'subscribes to /joint_states')
         else:
-            self.timer = self.create_timer(self.control_period / self.params['real_time_factor'],
-                                           self.realtime_callback)
+            self.start()
         # wall periods (the steady clock): diagnostics come also before a first /clock
         self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
-                                            self.diagnostics_callback,
-                                            clock=RosClock(clock_type=ClockType.STEADY_TIME))
+                                            self.diagnostics_callback, clock=steady)
         self.get_logger().info(
             f'scenario {spec.name} ({self.world.model_name}), {rate:g} Hz physics, '
             f'{rate / self.control_every:g} Hz joint states, {self.params["mode"]} mode, '
@@ -172,6 +174,37 @@ class ArmDriver(Node):
         if not self.params['protective_stop']:
             self.get_logger().warn('protective_stop is false: the arm does NOT stop on excessive '
                                    'contact force or servo torque (a safety function off)')
+
+    def start(self) -> None:
+        """The world runs from now: the first state, the stop state, the loop's timer."""
+        self._reanchor()
+        self._diag_wall, self._diag_sim = time.monotonic(), self.world.time
+        self.publish_state()
+        self.publish_stop_state()
+        if self.lockstep:
+            self.timer = self.create_timer(0.05, self.lockstep_timeout_callback)
+        else:
+            self.timer = self.create_timer(self.control_period / self.params['real_time_factor'],
+                                           self.realtime_callback)
+
+    @_while_running
+    def start_gate_callback(self) -> None:
+        # the node, or a hidden helper of it (`_<node>_<what>`, as polled subscriptions and
+        # the recorder's subscriptions live on)
+        helper = f'_{self.waiting_for}_'
+        listening = any(i.node_name == self.waiting_for or i.node_name.startswith(helper)
+                        for i in self.get_subscriptions_info_by_topic('/joint_states'))
+        timed_out = time.monotonic() >= self._gate_end
+        if not listening and not timed_out:
+            return
+        self.destroy_timer(self.gate_timer)
+        if not listening:
+            self.get_logger().warn(f'{self.waiting_for} did not subscribe to /joint_states in '
+                                   f'{self.params["start_timeout_s"]:g} s: starting anyway')
+        else:
+            self.get_logger().info(f'{self.waiting_for} subscribes to /joint_states: starting')
+        self.waiting_for = ''
+        self.start()
 
     # --- parameters --------------------------------------------------------------------------
     def parameters_changed(self, changed: Dict[str, Any]) -> None:
@@ -184,7 +217,7 @@ class ArmDriver(Node):
                                           for t in self.world.spec.servo_torque_limit))
         if 'real_time_factor' in changed:
             self._reanchor()
-            if not self.lockstep:
+            if not self.lockstep and self.timer is not None:
                 self.destroy_timer(self.timer)
                 self.timer = self.create_timer(
                     self.control_period / self.params['real_time_factor'],
@@ -397,15 +430,19 @@ class ArmDriver(Node):
         rejected = sum(v for k, v in self.counts.items() if k.startswith(('command_', 'probe_'))
                        and k != 'commands_accepted' and k != 'commands_during_protective_stop')
         loop_level = diag.OK
-        if not self.lockstep and rtf < 0.9 * self.params['real_time_factor']:
+        if self.waiting_for:        # holding at t = 0 on purpose: no lag to warn about
+            rtf = 0.0
+        elif not self.lockstep and rtf < 0.9 * self.params['real_time_factor']:
             loop_level = diag.WARN
         stop = self.world.protective_stop
         stale = bool(self.world.velocity_loop.stale)
         timeout = self.world.velocity_loop.config.command_timeout_s
         statuses = [
             diag.status('arm_driver: loop', loop_level,
-                        f'{self.params["mode"]}, real-time factor {rtf:.3f}'
-                        + (f', {self.overruns} overruns' if self.overruns else ''),
+                        (f'holding at t = 0 until {self.waiting_for} subscribes to '
+                         '/joint_states' if self.waiting_for else
+                         f'{self.params["mode"]}, real-time factor {rtf:.3f}'
+                         + (f', {self.overruns} overruns' if self.overruns else '')),
                         {'real_time_factor': rtf, 'cpu_percent': cpu_pct,
                          'sim_time_s': self.world.time, 'steps': self.steps,
                          'overruns': self.overruns,

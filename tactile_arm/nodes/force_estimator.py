@@ -53,7 +53,7 @@ from tactile_arm.ros.conversions import from_time, JointIndex, point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import PolledSubscription, take_waiting
-from tactile_arm.ros.qos import SENSOR, STREAM
+from tactile_arm.ros.qos import DIAGNOSTICS, PUBLISHED_STREAM, SENSOR
 from tactile_arm.ros.raw_inputs import (
     CdrError, JointStateReader, nanoseconds, RawJointStates, seconds)
 from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
@@ -175,9 +175,10 @@ class TaxelPath:
         self.image_subs = [
             node.create_subscription(Image, f'/skin/{p}/taxels', self._on_image(p), SENSOR)
             for p in self.patches]
-        self.regions_pub = node.create_publisher(PointCloud2, '/contact/regions', STREAM)
-        self.label_pubs = {p: node.create_publisher(Image, f'/contact/{p}/regions', STREAM)
-                           for p in self.patches}
+        self.regions_pub = node.create_publisher(PointCloud2, '/contact/regions',
+                                                 PUBLISHED_STREAM)
+        self.label_pubs = {p: node.create_publisher(Image, f'/contact/{p}/regions',
+                                                    PUBLISHED_STREAM) for p in self.patches}
 
     def parameters_changed(self, changed: Dict[str, Any]) -> None:
         if any(k.startswith('taxel_') for k in changed):
@@ -357,8 +358,8 @@ class TacLinkPath:
                                               self._on_image(i), SENSOR, raw=True)
                      for i in (0, 1)]
         self.contacts_pub = node.create_publisher(PointCloud2, '/contact/taclink/contacts',
-                                                  STREAM)
-        self.depth_pub = node.create_publisher(Float64, '/contact/taclink/depth', STREAM)
+                                                  PUBLISHED_STREAM)
+        self.depth_pub = node.create_publisher(Float64, '/contact/taclink/depth', PUBLISHED_STREAM)
 
     def parameters_changed(self, changed: Dict[str, Any]) -> None:
         pass
@@ -477,9 +478,9 @@ class ForceEstimator(Node):
         # without velocities, accelerations or torques.
         self.raw_joint_states = RawJointStates(joints, HISTORY, self.reject) \
             if set(self.source_names) == {TacLinkPath.name} else None
-        self.point_pub = self.create_publisher(PointStamped, '/contact/point', STREAM)
-        self.wrench_pub = self.create_publisher(WrenchStamped, '/contact/wrench', STREAM)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.point_pub = self.create_publisher(PointStamped, '/contact/point', PUBLISHED_STREAM)
+        self.wrench_pub = self.create_publisher(WrenchStamped, '/contact/wrench', PUBLISHED_STREAM)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS)
         self.sources = [SOURCES[name](self) for name in self.source_names]
         if self.raw_joint_states is not None:
             # read when an image pair comes (no callback for each of the 500 Hz states)

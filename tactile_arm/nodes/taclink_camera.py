@@ -34,7 +34,7 @@ from tactile_arm.ros.conversions import read_point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import newest_waiting
-from tactile_arm.ros.qos import SENSOR, STREAM
+from tactile_arm.ros.qos import DIAGNOSTICS, PUBLISHED_STREAM, SENSOR
 from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.taclink.camera import CameraIntrinsics, taclink_cameras
 from tactile_arm.taclink.geometry import BarrelGeometry
@@ -69,11 +69,11 @@ class TacLinkCamera(Node):
         self.image_msgs = [raw_outputs.ImageTemplate(frame, k.height, k.width, ENCODING,
                                                      k.width)
                            for k, frame in zip(self.intrinsics, CAMERA_FRAMES)]
-        self.image_pubs = [self.create_publisher(Image, f'/taclink/cam{i}/image_raw', STREAM)
-                           for i in range(2)]
+        self.image_pubs = [self.create_publisher(Image, f'/taclink/cam{i}/image_raw',
+                                                 PUBLISHED_STREAM) for i in range(2)]
         self.info_pubs = [self.create_publisher(CameraInfo, f'/taclink/cam{i}/camera_info',
-                                                STREAM) for i in range(2)]
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+                                                PUBLISHED_STREAM) for i in range(2)]
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS)
         self.nodes_sub = self.create_subscription(PointCloud2, NODES_TOPIC,
                                                   self.nodes_callback, SENSOR)
         self._period_render_s: List[float] = []

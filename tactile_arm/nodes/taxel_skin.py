@@ -31,7 +31,7 @@ from tactile_arm.ros import diagnostics as diag
 from tactile_arm.ros.conversions import from_time, read_point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.qos import SENSOR, STREAM
+from tactile_arm.ros.qos import DIAGNOSTICS, PUBLISHED_STREAM, SENSOR
 from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.skin.node_config import split_names, TAXEL_SKIN_PARAMS, taxel_array_config
 from tactile_arm.skin.surface import CylinderPatch, patch_placements, PatchSkin
@@ -60,9 +60,9 @@ class TaxelSkin(Node):
         self.counts = diag.Counts()
         self.latest: Dict[str, Optional[bytes]] = {p: None for p in self.patch_names}
         self.last_stamp = -1.0
-        self.image_pubs = {p: self.create_publisher(Image, f'/skin/{p}/taxels', STREAM)
+        self.image_pubs = {p: self.create_publisher(Image, f'/skin/{p}/taxels', PUBLISHED_STREAM)
                            for p in self.patch_names}
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS)
         self.contact_subs = [
             self.create_subscription(PointCloud2, f'/sim/skin/{p}/contacts',
                                      self._keep(p), SENSOR, raw=True)

@@ -24,6 +24,7 @@ from typing import Any, Dict, Optional
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from sensor_msgs.msg import JointState
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -38,7 +39,7 @@ from tactile_arm.ros.conversions import to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import PolledSubscription
-from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, SENSOR
+from tactile_arm.ros.qos import COMMAND, DIAGNOSTICS, for_rate, LATCHED, SENSOR
 
 KEY_POLL_S = 0.02
 LOG_STATUS_PERIOD_S = 1.0
@@ -108,9 +109,14 @@ class Teleop(Node):
         # the contact force for the status line, read when it is shown (not 100 times a s)
         self.wrench_poll = PolledSubscription(self, WrenchStamped, '/contact/wrench', SENSOR,
                                               'contact_wrench')
+        # a scripted operator starts with the arm: at the first /joint_states (the driver may
+        # hold the world at t = 0, as `launch --record` has it until the recorder listens)
+        self.arm_poll = (None if self.interactive else
+                         PolledSubscription(self, JointState, '/joint_states', SENSOR,
+                                            'first_state'))
         self.mode_sub = self.create_subscription(
             String, '/admittance_controller/mode', self.controller_mode_callback, LATCHED)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS)
         self.restart_srv = self.create_service(Trigger, '~/restart', self.restart_callback)
         self.diag_timer = self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
                                             clock=steady)
@@ -189,6 +195,11 @@ class Teleop(Node):
             qd_c = self.keys.velocity
         else:
             if self._t0 is None:
+                if self.arm_poll is not None:
+                    if not self.arm_poll.take(1):
+                        return          # no arm yet: nothing to command
+                    self.arm_poll.destroy()
+                    self.arm_poll = None
                 self._t0 = t
                 self.get_logger().info(f't={t:.3f} s: profile starts')
             elapsed = t - self._t0
@@ -205,7 +216,9 @@ class Teleop(Node):
             level, message = diag.OK, ('interactive' if self.interactive
                                        else f'playing {self.profile.name}')
         else:
-            level, message = diag.WARN, 'no command sent yet (waiting for the clock: /clock?)'
+            level, message = diag.WARN, ('no command sent yet: waiting for the arm (a first '
+                                         '/joint_states)' if self.arm_poll is not None else
+                                         'no command sent yet (waiting for the clock: /clock?)')
         values = {'mode': self.params['mode'], 'commands': self._commands, 'sim_time_s': self._t,
                   'qd_c': ' '.join(f'{v:+.3f}' for v in self._qd_c)}
         if not self.interactive:

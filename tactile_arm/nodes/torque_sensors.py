@@ -24,7 +24,7 @@ from tactile_arm.ros import raw_inputs, raw_outputs
 from tactile_arm.ros.conversions import JointIndex
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
-from tactile_arm.ros.qos import for_rate, SENSOR, STREAM
+from tactile_arm.ros.qos import DIAGNOSTICS, for_rate, SENSOR, STREAM
 from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.sim.driver_config import CONTROL_RATE_HZ
 from tactile_arm.torque.node_config import calibration_path, sensor_array, TORQUE_SENSORS_PARAMS
@@ -54,7 +54,7 @@ class TorqueSensors(Node):
                                                 for_rate(STREAM, CONTROL_RATE_HZ))
         self.torque_msg = raw_outputs.JointStateTemplate(self.joints, arrays=('effort',))
         self.joint_state_reader = raw_inputs.JointStateReader()
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS)
         self.joint_state_sub = self.create_subscription(
             JointState, '/joint_states', self.joint_states_callback, SENSOR, raw=True)
         # wall periods (the steady clock): diagnostics come also before a first /clock

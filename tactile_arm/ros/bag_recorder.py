@@ -1,12 +1,15 @@
 """Record topics of the live graph into a rosbag2 bag (MCAP storage): ``tactile-arm bag record``.
 
-The node subscribes with ``raw=True`` and hands the CDR bytes, as received, to a
-:class:`tactile_arm.bag.BagWriter` with the receive time (system clock, ns) as log time: no
-message is decoded on the hot path, and a writer thread (WriterThread) does the writing, so a
-slow disk or a chunk being compressed does not hold up the subscriptions. The node spins with
-rclpy's EventsExecutor, which gives no message info, so the receive time is taken when the
-callback runs (rmw's ``received_timestamp`` would need the SingleThreadedExecutor: twice the
-CPU, measured 60 % against 29 % of a core for the load of ``tactile-arm bench bag``).
+The node takes the CDR bytes of every message, as received, with rmw's message info and hands
+them to a :class:`tactile_arm.bag.BagWriter`: no message is decoded on the hot path, and a
+writer thread (WriterThread) does the writing, so a slow disk or a chunk being compressed does not
+hold up the subscriptions. The subscriptions live on a hidden helper node that no executor
+spins; a timer takes what waits on each of them every ``poll_period`` seconds (DDS keeps it in
+the subscription's deep queue meanwhile): a wake-up every 5 ms instead of a callback per
+message. Each message is written with rmw's receive time as its log time, the publisher's
+source time as its publish time and the publisher's sequence number as its MCAP ``sequence``,
+so a reader can tell that a stream is complete from its first message: a publisher numbers its
+messages 1, 2, 3, ... (issue 11: a graph launched with ``--record`` lost its first seconds).
 
 Topics are looked up on the graph every ``discovery_period`` seconds, so topics that appear
 later are recorded too (all of them with ``all_topics``, else those named). A topic is
@@ -62,7 +65,8 @@ class RecorderOptions:
     compression: str = 'none'
     max_bag_size: int = 0
     max_bag_duration: float = 0.0
-    discovery_period: float = 0.5
+    discovery_period: float = 0.1           # a new topic is subscribed within this
+    poll_period: float = 0.005
     flush_period: float = 0.5
     depth: int = SUBSCRIPTION_DEPTH
     node_name: str = 'bag_recorder'
@@ -127,7 +131,7 @@ class WriterThread:
         self.flush_period = flush_period
         self.report = report
         self.queue: collections.deque = collections.deque()
-        self.put = self.queue.append            # (topic, data, log_time_ns)
+        self.put = self.queue.append    # (topic, data, log_time_ns, publish_time_ns, sequence)
         self.max_backlog = 0
         self.errors = 0
         self._stop = threading.Event()
@@ -151,8 +155,7 @@ class WriterThread:
         self.max_backlog = max(self.max_backlog, backlog)
         write, pop = self.writer.write, self.queue.popleft
         for _ in range(backlog):
-            topic, data, log_time_ns = pop()
-            self._call(write, topic, data, log_time_ns)
+            self._call(write, *pop())
 
     def _call(self, function, *args) -> None:
         try:
@@ -179,11 +182,16 @@ class BagRecorder(Node):
         self.wanted: Set[str] = set(options.topics)
         self.exclude = re.compile(options.exclude) if options.exclude else None
         self.subscriptions_by_topic: Dict[str, object] = {}
+        # the subscriptions' own node, never spun: the poll timer takes their messages
+        self.taker = Node(f'_{options.node_name}_subscriptions', context=self.context,
+                          namespace=self.get_namespace(), start_parameter_services=False,
+                          enable_rosout=False)
         self.skipped: Dict[str, str] = {}
         self.started = time.monotonic()
         self.warned_missing = False
         self.discovery_timer = self.create_timer(options.discovery_period,
                                                  self.discovery_callback)
+        self.poll_timer = self.create_timer(options.poll_period, self.poll_callback)
         what = 'every topic' if options.all_topics else ', '.join(sorted(self.wanted))
         self.get_logger().info(f'recording {what} to {writer.directory} (compression '
                                f'{writer.compression})')
@@ -249,6 +257,8 @@ class BagRecorder(Node):
         """A publisher that joins later may not match the subscription (a best-effort one on
         a reliable subscription, a volatile one on a transient-local one): subscribe again with
         the weaker policy (never back, so that a topic does not flap)."""
+        if not self.get_publishers_info_by_topic(topic):
+            return      # its publishers left (a graph stopping): nothing to match
         old = self.subscriptions_by_topic[topic]
         current = old.qos_profile
         wanted = matching_qos(self, topic)
@@ -261,7 +271,8 @@ class BagRecorder(Node):
         qos = self._subscription_qos(topic)
         if not weaker_reliability:
             qos.reliability = current.reliability
-        self.destroy_subscription(old)   # first, so that no message is written twice
+        self._take_all(topic, old)
+        self.taker.destroy_subscription(old)   # first, so that no message is written twice
         self.subscriptions_by_topic[topic] = self._subscribe(old.msg_type, topic, qos)
         self.get_logger().warn(
             f'{topic}: a publisher joined that does not match; subscribed again as '
@@ -271,24 +282,38 @@ class BagRecorder(Node):
         # No message_lost event callback: with rmw_fastrtps (Jazzy wheels) taking that event
         # while Fast DDS reports a lost sample deadlocks the process (lock-order inversion
         # between RMWSubscriptionEvent and the DataReader, seen here under a burst).
-        return self.create_subscription(message_type, topic, self._writer_callback(topic),
-                                        qos, raw=True)
+        return self.taker.create_subscription(message_type, topic, _never_called, qos,
+                                              raw=True)
 
     # -- the hot path -----------------------------------------------------------------------
 
-    def _writer_callback(self, topic: str) -> Callable[[bytes], None]:
-        put = self.writer_thread.put
-        now_ns = time.time_ns
+    def poll_callback(self) -> None:
+        for topic, subscription in list(self.subscriptions_by_topic.items()):
+            self._take_all(topic, subscription)
 
-        def callback(data: bytes) -> None:
-            put((topic, data, now_ns()))
-        return callback
+    def _take_all(self, topic: str, subscription) -> int:
+        """Queue for the writer what waits on ``subscription``; how many messages."""
+        put, handle, msg_type = self.writer_thread.put, subscription.handle, subscription.msg_type
+        taken = 0
+        while taken < self.options.depth:
+            with handle:
+                result = handle.take_message(msg_type, True)
+            if result is None:
+                break
+            data, info = result
+            received = info.get('received_timestamp') or time.time_ns()
+            put((topic, data, received, info.get('source_timestamp') or received,
+                 (info.get('publication_sequence_number') or 0) & 0xFFFFFFFF))
+            taken += 1
+        return taken
 
     def report_write_error(self, text: str) -> None:
         self.get_logger().error(f'cannot write the bag: {text}', throttle_duration_sec=5.0)
 
     def destroy_node(self) -> None:
-        """Stop the subscriptions, then write what they queued."""
+        """Take what the subscriptions hold, stop them, then write what was queued."""
+        self.poll_callback()
+        self.taker.destroy_node()
         super().destroy_node()
         self.writer_thread.close()
 
@@ -335,6 +360,10 @@ def record(options: RecorderOptions, args: Optional[Sequence[str]] = None) -> Re
             metadata = writer.close()
     return RecordResult(metadata, time.monotonic() - start, skipped=skipped, max_backlog=backlog,
                         write_errors=errors)
+
+
+def _never_called(_data) -> None:
+    """The helper node is never spun: messages are taken by the poll timer."""
 
 
 def _type_hash(infos) -> Optional[str]:

@@ -1,6 +1,9 @@
 """The common ``main`` of every node (the demo_nodes_py pattern), with a clean refusal."""
 
-import signal
+import faulthandler
+import os
+import sys
+import threading
 from typing import Callable, List, Optional, Sequence
 
 import rclpy
@@ -12,25 +15,32 @@ from rclpy.signals import SignalHandlerOptions
 
 from tactile_arm.ros.parameters import (
     check_params_files, load_params_file, ParameterError, params_files, unknown_parameters)
+from tactile_arm.scheduling import set_thread_priority
+from tactile_arm.stopping import PROCESS_STOP
 
 CONFIG_ERROR = 2
+# s: destroying the nodes and shutting rclpy down takes 0.1-1 s; past this the process dumps
+# its threads' stacks and exits without finishing (before the launcher's SIGTERM at 5 s)
+CLEANUP_TIMEOUT_S = 4.0
 
 
-class _StopRequest:
-    """SIGINT / SIGTERM ask the spin loop to end between two callbacks (a second one interrupts
-    at once, for a node stuck outside its spin)."""
+def _cleanup_watchdog(name: str, timeout: float) -> threading.Timer:
+    """A timer that ends the process if the cleanup after a stop hangs: a stopped node must
+    not linger holding its DDS participant (issue 11: once in CI a controller outlived SIGINT,
+    SIGTERM and 7 s until the launcher's SIGKILL). It writes every thread's stack to stderr
+    first, so the hang can be found; the exit code is 1 if an error was on its way out."""
+    failing = sys.exc_info()[0] not in (None, KeyboardInterrupt, ExternalShutdownException)
 
-    def __init__(self) -> None:
-        self.signal: Optional[int] = None
-
-    def __call__(self, signum, frame) -> None:
-        if self.signal is not None:
-            raise KeyboardInterrupt
-        self.signal = signum
-
-    def install(self) -> None:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self)
+    def expire() -> None:
+        sys.stderr.write(f'[ERROR] [{name}]: the cleanup after the stop did not finish in '
+                         f'{timeout:g} s; exiting without it. The threads were at:\n')
+        faulthandler.dump_traceback(file=sys.stderr, all_threads=True)
+        sys.stderr.flush()
+        os._exit(1 if failing else 0)
+    timer = threading.Timer(timeout, expire)
+    timer.daemon = True
+    timer.start()
+    return timer
 
 
 def run_node(factory: Callable[[], Node], name: str,
@@ -55,7 +65,9 @@ def run_nodes(factories: Sequence[Callable[[], Node]], name: str,
     # the context shut down. rclpy's own handlers shut the context down at once, under a
     # callback that is still publishing (RCLError), and Python's KeyboardInterrupt lands inside
     # a callback: the executor logged either as a FATAL exception with its traceback.
-    stop = _StopRequest()
+    # The executable's entry installed the request before importing (tactile_arm/node_entry.py);
+    # installed again here for a caller that did not, keeping a request that already came.
+    stop = PROCESS_STOP
     stop.install()
     log = rclpy.logging.get_logger(name)
     files = params_files(args)
@@ -93,7 +105,7 @@ def run_nodes(factories: Sequence[Callable[[], Node]], name: str,
         executor = EventsExecutor() if events_executor else SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)
-        while rclpy.ok() and stop.signal is None:     # short slices: the stop is seen
+        while rclpy.ok() and not stop.requested:     # short slices: the stop is seen
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -101,7 +113,13 @@ def run_nodes(factories: Sequence[Callable[[], Node]], name: str,
         if rclpy.ok():
             raise   # not a shutdown race: a bug
     finally:
+        # A stopping process gives back its real-time priority (thread_priority): its cleanup
+        # joins Fast DDS's threads, and under SCHED_FIFO one that spins is never preempted by
+        # a thread of the same priority.
+        set_thread_priority(0)
+        watchdog = _cleanup_watchdog(name, CLEANUP_TIMEOUT_S)
         for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
+        watchdog.cancel()
     return 0

@@ -34,9 +34,29 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 PUBLISHER_HISTORY_S = 1.0
 
 
+def published(profile: QoSProfile) -> QoSProfile:
+    """``profile`` for a publisher: transient local, so that a subscriber that asks for it (a
+    recorder) gets the history the publisher keeps when it joins. Discovery takes a while
+    (0.1-2.5 s here under load), and a volatile publisher's first messages are lost to a
+    recorder that was started first but had not matched yet (issue 11: a graph launched with
+    ``--record`` lost its first seconds). A volatile subscriber, as every one in the graph is,
+    gets only new messages: no node ever acts on a replayed command or state."""
+    return QoSProfile(history=profile.history, depth=profile.depth,
+                      reliability=profile.reliability,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
 def for_rate(profile: QoSProfile, rate_hz: float) -> QoSProfile:
-    """``profile`` for a publisher at ``rate_hz``: its depth raised to PUBLISHER_HISTORY_S of
-    messages (never lowered)."""
+    """``profile`` for a publisher at ``rate_hz`` (:func:`published`): its depth raised to
+    PUBLISHER_HISTORY_S of messages (never lowered)."""
     depth = max(profile.depth, int(math.ceil(rate_hz * PUBLISHER_HISTORY_S)))
-    return QoSProfile(history=profile.history, depth=depth, reliability=profile.reliability,
-                      durability=profile.durability)
+    return published(QoSProfile(history=profile.history, depth=depth,
+                                reliability=profile.reliability, durability=profile.durability))
+
+
+# Publishers of streams whose rate the node does not fix (images, estimates: as their input
+# comes), and of /diagnostics (each node's, about 1 Hz: 10 s of history).
+PUBLISHED_STREAM = published(STREAM)
+DIAGNOSTICS = published(QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                                   reliability=ReliabilityPolicy.RELIABLE,
+                                   durability=DurabilityPolicy.VOLATILE))

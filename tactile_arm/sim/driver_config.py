@@ -32,6 +32,13 @@ ARM_DRIVER_PARAMS = (
               'with use_sim_time), needed for real_time_factor != 1 and lockstep; false: '
               'stamps from the system clock, no /clock, like a real robot driver',
               read_only=True),
+    ParamSpec('start_after_subscriber', '',
+              'Hold the world at t = 0, publishing nothing, until the node of this name '
+              'subscribes to /joint_states ("": start at once). `tactile-arm launch --record` '
+              'sets bag_recorder, so that the bag has the run from its first message',
+              read_only=True),
+    ParamSpec('start_timeout_s', 30.0, 'Wall s to wait for start_after_subscriber; then start '
+              'anyway, with a warning', min_value=0.1, max_value=600.0, read_only=True),
     ParamSpec('real_time_factor', 1.0, 'Target sim seconds per wall second (realtime mode; '
               'other than 1 needs publish_clock)', min_value=0.01, max_value=10.0),
     ParamSpec('control_rate_hz', CONTROL_RATE_HZ,

@@ -212,3 +212,51 @@ def test_record_what_appears_later_then_play_it_back(procs, tmp_path):
     assert clock_ns and all(start_ns <= t <= end_ns + 10 ** 9 for t in clock_ns), \
         'the bag\'s own /clock was played, or /clock is not bag time'
     assert clock_ns == sorted(clock_ns)
+
+
+def test_launch_record_has_every_stream_from_its_first_message(procs, tmp_path):
+    """``launch ur5e_taclink teleop:=true --record``: each publisher numbers its messages 1, 2,
+    3, ... (the DDS publication sequence number, stored as the MCAP message sequence), and the
+    bag holds every one of them from the first, with no gap, on every topic of the graph (issue
+    11: the bag started 4 s into the run and missed the contact). /parameter_events is the
+    exception: rclpy's own publisher, volatile, whose first messages (the parameters declared
+    while a node is built) come before any recorder has matched it."""
+    bag = tmp_path / 'run'
+    out = procs.run(tactile_arm_cmd() + ['launch', 'ur5e_taclink', 'teleop:=true', '--record',
+                                         str(bag), '--duration', '8'], timeout=180)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    info, channels, messages = read_independently(bag)
+    check_metadata_agrees(info, channels, messages)
+    sequences: Dict[str, List[int]] = {}
+    for entry in info['relative_file_paths']:
+        with open(bag / entry, 'rb') as stream:
+            for _, channel, message in make_reader(stream).iter_messages(log_time_order=False):
+                sequences.setdefault(channel.topic, []).append(message.sequence)
+    for topic in ('/joint_states', '/sim/taclink/nodes', '/taclink/cam0/image_raw',
+                  '/taclink/cam1/image_raw', '/contact/wrench', '/contact/point',
+                  '/admittance_controller/commanded_velocity', '/admittance_controller/mode',
+                  '/joint_velocity_controller/commands', '/teleop/joint_velocity',
+                  '/ground_truth/gauge_wrench', '/arm_driver/protective_stop', '/diagnostics',
+                  '/rosout'):
+        assert sequences.get(topic), f'{topic} is not in the bag: {sorted(sequences)}'
+    report = []
+    for topic, seq in sorted(sequences.items()):
+        if topic == '/parameter_events':
+            continue
+        per_number = np.bincount(np.asarray(seq))     # messages numbered 0, 1, 2, ...
+        writers = int(per_number[1]) if len(per_number) > 1 else 0
+        # w writers, each 1..n_i without a gap: n(k) messages numbered k never grows with k,
+        # and n(1) = w. One writer: exactly 1..n.
+        complete = (per_number[0] == 0 and writers >= 1
+                    and bool(np.all(np.diff(per_number[1:]) <= 0)))
+        report.append(f'{topic}: {len(seq)} messages, {writers} writer(s), numbers '
+                      f'{min(seq)}..{max(seq)}')
+        assert complete, '\n'.join(report)
+        if writers == 1:
+            assert sorted(seq) == list(range(1, len(seq) + 1)), report[-1]
+    assert len(sequences['/joint_states']) > 1000, report        # 500 Hz for seconds
+    assert len({*sequences['/diagnostics']}) > 1
+    forces = [np.linalg.norm([d.wrench.force.x, d.wrench.force.y, d.wrench.force.z])
+              for *_, d in messages['/contact/wrench']]
+    assert max(forces) > 0.1, 'the press cycle touched the gauge: a contact force in the bag'
+    assert 'bag_recorder subscribes to /joint_states: starting' in out.stdout

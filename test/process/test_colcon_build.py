@@ -15,8 +15,8 @@ pytestmark = [pytest.mark.process, pytest.mark.slow]
 def _node_executables():
     ns = {}
     text = (ROOT / 'setup.py').read_text()
-    start = text.index('NODE_EXECUTABLES = {')
-    exec(text[start:text.index('}', start) + 1], ns)   # the dict literal of setup.py
+    start = text.index('NODE_EXECUTABLES = [')
+    exec(text[start:text.index(']', start) + 1], ns)   # the list literal of setup.py
     return sorted(ns['NODE_EXECUTABLES'])
 
 

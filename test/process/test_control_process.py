@@ -4,6 +4,7 @@ The controller's contact input is remapped to the driver's ground truth (the tot
 arm and its point), so these tests do not depend on the TacLink estimator.
 """
 
+import collections
 import math
 import os
 import pty
@@ -58,6 +59,7 @@ class Watch:
         self.gauge_after_peak_min = math.inf
         self.stop = None
         self.diags = []
+        self.trace = collections.deque(maxlen=600)     # (t, q1, qd1, mode): for failure messages
         node = probe.node
         node.create_subscription(String, '/admittance_controller/mode',
                                  lambda m: self.modes.append(m.data), LATCHED)
@@ -77,6 +79,7 @@ class Watch:
         self.q1, self.qd1 = msg.position[0], msg.velocity[0]
         self.stamp = msg.header.stamp          # an estimate is stamped like the state
         self.t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self.trace.append((round(self.t, 4), round(self.q1, 5), round(self.qd1, 4), self.mode))
 
     def on_command(self, msg):
         self.cmd = list(msg.velocity)
@@ -143,7 +146,8 @@ def test_stop_strategy_halts_on_contact_in_lockstep(procs):
         assert probe.spin_until(lambda: abs(w.qd1) < 0.005, 20.0), w.qd1
         q_stopped, t_stopped = w.q1, w.t
         assert probe.spin_until(lambda: w.t > t_stopped + 0.5, 20.0)
-        assert w.q1 == pytest.approx(q_stopped, abs=1e-3)     # halted, at the fixture
+        assert w.q1 == pytest.approx(q_stopped, abs=1e-3), \
+            list(w.trace)[::10]                                # halted, at the fixture
         assert w.cmd == [0.0] * 6 and w.cmd_min_engaged == 0.0
         assert w.gauge > 0.1 and w.stop is False              # still touching: no retreat
         st, values = w.status('arm_driver: loop')

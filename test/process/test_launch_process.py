@@ -130,3 +130,36 @@ def test_ctrl_c_on_a_busy_graph_stops_every_node_without_a_traceback(procs, scen
         log = procs.log(launch)
         assert 'FATAL' not in log and 'Traceback' not in log, log[-3000:]
         assert '[launch] stopped ' in log
+
+
+def _signals_caught(pid: int) -> int:
+    with open(f'/proc/{pid}/status') as fh:
+        for line in fh:
+            if line.startswith('SigCgt:'):
+                return int(line.split()[1], 16)
+    return 0
+
+
+def _has_mapped(pid: int, library: str) -> bool:
+    with open(f'/proc/{pid}/maps') as fh:
+        return library in fh.read()
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_a_stop_while_a_node_still_imports_ends_it_cleanly(procs, sig):
+    """Ctrl-C / SIGTERM while the executable still imports rclpy and MuJoCo (seconds on a loaded
+    machine): exit code 0 and no KeyboardInterrupt traceback from inside an import (issue 11:
+    the launcher's stops under load ended in such tracebacks)."""
+    from conftest import VENV_BIN
+    exe = VENV_BIN.parent / 'lib' / 'tactile_arm' / 'arm_driver'
+    proc = procs.start([str(exe)], name='arm_driver')
+    end = time.monotonic() + 30.0
+    while not _signals_caught(proc.pid) & (1 << (signal.SIGTERM - 1)):   # its stop handler
+        assert proc.poll() is None and time.monotonic() < end, procs.log(proc)
+        time.sleep(0.002)
+    importing = not _has_mapped(proc.pid, 'librcl.so')
+    os.kill(proc.pid, sig)
+    assert proc.wait(60) == 0, procs.log(proc)
+    log = procs.log(proc)
+    assert 'Traceback' not in log and 'KeyboardInterrupt' not in log, log
+    assert importing, 'the stop came after the imports: this run did not test the import'
