@@ -32,6 +32,6 @@ admittance_controller:
     max_point_inside_m: 0.03        # [0.0005, 10] m inside (the skin pressed in)
     safe_speed_m_s: 0.25            # [0.001, 10] the reaction at x_c (ISO 10218-1)
     joint_states_per_command: 1     # [1, 100] a command per 500 Hz joint state
-    operator_timeout_s: 0.1         # [0.001, 10] sim s
+    operator_timeout_s: 0.03        # [0.001, 10] sim s: 3 periods of the teleop at 100 Hz
     diagnostics_period_s: 1.0       # [0.1, 10] wall s
     thread_priority: 50             # [0, 99] SCHED_FIFO of its threads; 0: the normal scheduler

@@ -41,6 +41,6 @@ admittance_controller:
     max_point_inside_m: 0.03        # [0.0005, 10] m inside (the skin pressed in)
     safe_speed_m_s: 0.25            # [0.001, 10] the reaction at x_c (ISO 10218-1)
     joint_states_per_command: 1     # a command per 500 Hz joint state (the batch: 500 Hz)
-    operator_timeout_s: 0.1
+    operator_timeout_s: 0.03
     diagnostics_period_s: 1.0
     thread_priority: 50             # [0, 99] SCHED_FIFO of its threads; 0: the normal scheduler

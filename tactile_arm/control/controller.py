@@ -61,7 +61,7 @@ class ControllerConfig:
     observer_gain: float = 50.0          # K_O (1/s)
     observer_threshold: float = 2.0      # N m on each driven joint
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
-    operator_timeout_s: float = 0.1
+    operator_timeout_s: float = 0.03
     torque_timeout_s: float = 0.05
     default_period_s: float = 0.002
     max_step_s: float = 0.05
@@ -159,6 +159,8 @@ class CollisionController:
         self._state_ok = False
         self._qd_c = np.zeros(n)
         self._t_operator: Optional[float] = None
+        self._operator_silent = False
+        self.operator_silences = 0      # times a live operator went silent past the timeout
         self._force = np.zeros(3)
         self._point = np.zeros(3)
         self._point_ok = False
@@ -328,10 +330,12 @@ class CollisionController:
 
     def operator_velocity(self) -> np.ndarray:
         """qd_c now: the latest command, or zero if the operator is silent."""
-        if (self._t_operator is None
-                or self._now() - self._t_operator > self.config.operator_timeout_s):
-            return np.zeros(self.n)
-        return self._qd_c
+        silent = (self._t_operator is None
+                  or self._now() - self._t_operator > self.config.operator_timeout_s)
+        if silent and not self._operator_silent and self._t_operator is not None:
+            self.operator_silences += 1
+        self._operator_silent = silent
+        return np.zeros(self.n) if silent else self._qd_c
 
     def operator_age(self) -> float:
         """s since the operator's last command (inf if none yet)."""

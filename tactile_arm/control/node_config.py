@@ -104,8 +104,10 @@ ADMITTANCE_CONTROLLER_PARAMS = (
     ParamSpec('joint_states_per_command', 1,
               'One command per this many /joint_states (1: every one of the driver\'s 500 Hz)',
               min_value=1, max_value=100),
-    ParamSpec('operator_timeout_s', 0.1,
-              'No /teleop/joint_velocity for this long (sim s) -> operator command zero',
+    ParamSpec('operator_timeout_s', 0.03,
+              'No /teleop/joint_velocity for this long (sim s) -> operator command zero: 3 '
+              "periods of the teleop's 100 Hz (a lost operator link stops the arm within 3 "
+              'command periods)',
               min_value=0.001, max_value=10.0),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics (wall s)',
               min_value=0.1, max_value=10.0),

@@ -452,6 +452,7 @@ class AdmittanceController(Node):
                          + c['joint_states_non_finite'] + c['joint_states_malformed'],
                          'operator_age_ms': (1e3 * ctl.operator_age()
                                              if ctl.operator_age() != float('inf') else -1.0),
+                         'operator_silences': ctl.operator_silences,
                          'operator_non_finite': c['operator_non_finite'],
                          'operator_wrong_length': c['operator_wrong_length'],
                          'joint_torques_refused': c['joint_torques_wrong_joints']

@@ -42,7 +42,8 @@ from tactile_arm.ros.conversions import point_cloud
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import PolledSubscription
-from tactile_arm.ros.qos import COMMAND, DIAGNOSTICS, for_rate, LATCHED, PUBLISHED_STREAM, STREAM
+from tactile_arm.ros.qos import (
+    COMMAND, DIAGNOSTICS, for_rate, LATCHED, PUBLISHED_STREAM, SENSOR, STREAM)
 from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.sim.driver_config import (
     ARM_DRIVER_PARAMS, check_driver_params, start_positions, steps_per, world_config)
@@ -154,15 +155,22 @@ class ArmDriver(Node):
         self._lateness: List[float] = []        # wall s each step was ready after it was due
         self._last_command_wall = time.monotonic()
         self.timer = None
+        self.exit_code = 0          # read by run_nodes: 2 when this driver refuses to run
         self.waiting_for = self.params['start_after_subscriber']
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
-        if self.waiting_for:    # the start gate: the world holds until that node listens
-            self._gate_end = time.monotonic() + self.params['start_timeout_s']
-            self.gate_timer = self.create_timer(0.02, self.start_gate_callback, clock=steady)
+        # The start gate: the world holds at t = 0, publishing nothing, while it checks that
+        # no other driver publishes the arm's joint states (exclusive_check_s), and until the
+        # node named in start_after_subscriber listens (launch --record's recorder).
+        now = time.monotonic()
+        self._exclusive_end = now + self.params['exclusive_check_s']
+        self._gate_end = now + self.params['start_timeout_s']
+        self.other_driver_poll = (PolledSubscription(self, JointState, '/joint_states', SENSOR,
+                                                     'other_drivers')
+                                  if self.params['exclusive_check_s'] > 0 else None)
+        self.gate_timer = self.create_timer(0.02, self.start_gate_callback, clock=steady)
+        if self.waiting_for:
             self.get_logger().info(f'holding the world at t = 0 until {self.waiting_for} '
                                    'subscribes to /joint_states')
-        else:
-            self.start()
         # wall periods (the steady clock): diagnostics come also before a first /clock
         self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
                                             self.diagnostics_callback, clock=steady)
@@ -187,23 +195,57 @@ class ArmDriver(Node):
             self.timer = self.create_timer(self.control_period / self.params['real_time_factor'],
                                            self.realtime_callback)
 
+    def holding_reason(self) -> str:
+        if self.other_driver_poll is not None:
+            return 'holding at t = 0: checking that no other driver publishes /joint_states'
+        return f'holding at t = 0 until {self.waiting_for} subscribes to /joint_states'
+
+    def other_joint_state_publishers(self) -> List[str]:
+        """Other publishers of /joint_states: any message while this driver has published
+        none, or a second publisher on the graph (this driver has one)."""
+        others = [f'{i.node_namespace.rstrip("/")}/{i.node_name}'
+                  for i in self.get_publishers_info_by_topic('/joint_states')]
+        heard = bool(self.other_driver_poll.take(1)) if self.other_driver_poll else False
+        if len(others) > 1 or heard:
+            return sorted(set(others)) or ['(unnamed)']
+        return []
+
     @_while_running
     def start_gate_callback(self) -> None:
-        # the node, or a hidden helper of it (`_<node>_<what>`, as polled subscriptions and
-        # the recorder's subscriptions live on)
-        helper = f'_{self.waiting_for}_'
-        listening = any(i.node_name == self.waiting_for or i.node_name.startswith(helper)
-                        for i in self.get_subscriptions_info_by_topic('/joint_states'))
-        timed_out = time.monotonic() >= self._gate_end
-        if not listening and not timed_out:
-            return
+        now = time.monotonic()
+        if self.other_driver_poll is not None:
+            others = self.other_joint_state_publishers()
+            if others:
+                self.get_logger().fatal(
+                    'cannot start: /joint_states already has a publisher on ROS_DOMAIN_ID='
+                    f'{os.environ.get("ROS_DOMAIN_ID", "0")} ({", ".join(others)}): a second '
+                    'arm driver would interleave two arms in one stream. Stop the other '
+                    'driver, or run this one on another domain')
+                self.exit_code = 2
+                self.destroy_timer(self.gate_timer)
+                self.context.try_shutdown()
+                return
+            if now < self._exclusive_end:
+                return
+            self.other_driver_poll.destroy()
+            self.other_driver_poll = None
+        if self.waiting_for:
+            # the node, or a hidden helper of it (`_<node>_<what>`, as polled subscriptions
+            # and the recorder's subscriptions live on)
+            helper = f'_{self.waiting_for}_'
+            listening = any(i.node_name == self.waiting_for or i.node_name.startswith(helper)
+                            for i in self.get_subscriptions_info_by_topic('/joint_states'))
+            if not listening and now < self._gate_end:
+                return
+            if listening:
+                self.get_logger().info(f'{self.waiting_for} subscribes to /joint_states: '
+                                       'starting')
+            else:
+                self.get_logger().warn(f'{self.waiting_for} did not subscribe to /joint_states '
+                                       f'in {self.params["start_timeout_s"]:g} s: starting '
+                                       'anyway')
+            self.waiting_for = ''
         self.destroy_timer(self.gate_timer)
-        if not listening:
-            self.get_logger().warn(f'{self.waiting_for} did not subscribe to /joint_states in '
-                                   f'{self.params["start_timeout_s"]:g} s: starting anyway')
-        else:
-            self.get_logger().info(f'{self.waiting_for} subscribes to /joint_states: starting')
-        self.waiting_for = ''
         self.start()
 
     # --- parameters --------------------------------------------------------------------------
@@ -430,7 +472,7 @@ class ArmDriver(Node):
         rejected = sum(v for k, v in self.counts.items() if k.startswith(('command_', 'probe_'))
                        and k != 'commands_accepted' and k != 'commands_during_protective_stop')
         loop_level = diag.OK
-        if self.waiting_for:        # holding at t = 0 on purpose: no lag to warn about
+        if self.timer is None:      # holding at t = 0 on purpose: no lag to warn about
             rtf = 0.0
         elif not self.lockstep and rtf < 0.9 * self.params['real_time_factor']:
             loop_level = diag.WARN
@@ -439,8 +481,7 @@ class ArmDriver(Node):
         timeout = self.world.velocity_loop.config.command_timeout_s
         statuses = [
             diag.status('arm_driver: loop', loop_level,
-                        (f'holding at t = 0 until {self.waiting_for} subscribes to '
-                         '/joint_states' if self.waiting_for else
+                        (self.holding_reason() if self.timer is None else
                          f'{self.params["mode"]}, real-time factor {rtf:.3f}'
                          + (f', {self.overruns} overruns' if self.overruns else '')),
                         {'real_time_factor': rtf, 'cpu_percent': cpu_pct,
@@ -476,6 +517,14 @@ class ArmDriver(Node):
                         {'latched': stop.latched, 'count': stop.count,
                          'enabled': self.params['protective_stop']}),
         ]
+        # another driver that discovery showed only after the start check (a loaded machine):
+        # both now run; the controller holds zero velocity on the interleaved streams
+        publishers = self.count_publishers('/joint_states')
+        statuses.append(diag.status(
+            'arm_driver: joint states', diag.ERROR if publishers > 1 else diag.OK,
+            (f'{publishers} publishers of /joint_states: another driver on this domain'
+             if publishers > 1 else 'the only publisher of /joint_states'),
+            {'publishers': publishers}))
         if self.nodes_pub is not None:
             outside = self.counts['contacts_outside_soft_skin']
             statuses.append(diag.status(

@@ -122,4 +122,5 @@ def run_nodes(factories: Sequence[Callable[[], Node]], name: str,
             node.destroy_node()
         rclpy.try_shutdown()
         watchdog.cancel()
-    return 0
+    # a node that refused to go on (e.g. a second arm driver on the domain) says with what
+    return max([getattr(n, 'exit_code', 0) for n in nodes] + [0])

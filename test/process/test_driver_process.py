@@ -328,3 +328,30 @@ def test_a_controller_holds_zero_velocity_on_two_interleaved_joint_state_streams
         assert int(values['joint_states_two_sources']) > 10
         assert all(not any(c.velocity) for c in commands[-20:])      # held at zero
     assert controller.poll() is None and first.poll() is None
+
+
+def test_a_second_driver_on_the_domain_refuses_to_start(procs):
+    """Issue 11 item 7, the driver's half: a second arm_driver started while one runs sees the
+    first one's /joint_states during its start check, publishes nothing and exits 2 naming
+    it; the first one runs on, and reports the two publishers it saw as an ERROR."""
+    first = _start_driver(procs)
+    with GraphProbe() as probe:
+        states = probe.collect(JointState, '/joint_states')
+        assert probe.spin_until(lambda: len(states) > 50, UP), procs.log(first)
+        # the start check's window: 1 s by default (discovery of a running driver takes about
+        # 15 ms on an idle machine); 10 s here, for a CI machine loaded by the suite
+        second = procs.start(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-r',
+                                                  '__node:=arm_driver_2', '-p',
+                                                  'exclusive_check_s:=10.0'], name='second')
+        end = time.monotonic() + 60.0
+        while second.poll() is None and time.monotonic() < end:
+            probe.spin_for(0.1)
+        log = procs.log(second)
+        assert second.poll() == 2, log
+        assert 'cannot start: /joint_states already has a publisher' in log, log
+        assert '/arm_driver' in log and 'Traceback' not in log, log
+        count = len(states)
+        assert probe.spin_until(lambda: len(states) > count + 50, 10.0)    # the first runs on
+        assert {s.header.frame_id for s in states} <= {states[0].header.frame_id}
+    assert first.poll() is None
+    assert 'holding at t = 0' not in procs.log(first)

@@ -1,0 +1,55 @@
+"""A probe run inside a network namespace (``ip netns exec NS python netns_probe.py SECONDS``).
+
+It prints one JSON line per event with the system clock's time of its arrival (the namespaces
+share the machine's clock, so the test compares these times with its own): joint 1's position
+and velocity from /joint_states and the controller's commanded joint-1 velocity, each with its
+stamp (the driver stamps from the system clock), the controller's mode, and each
+/teleop/joint_velocity that reached this side.
+"""
+
+import json
+import sys
+import time
+
+import rclpy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+
+
+def main() -> int:
+    seconds = float(sys.argv[1])
+    rclpy.init()
+    node = rclpy.create_node('netns_probe')
+    stream = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+    def emit(kind, **values):
+        print(json.dumps({'kind': kind, 't': time.time(), **values}), flush=True)
+
+    def stamp(m) -> float:
+        return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+
+    node.create_subscription(JointState, '/joint_states', lambda m: emit(
+        'state', stamp=stamp(m), q1=m.position[0], qd1=m.velocity[0]), stream)
+    node.create_subscription(JointState, '/admittance_controller/commanded_velocity',
+                             lambda m: emit('command', stamp=stamp(m), qd1=m.velocity[0]),
+                             stream)
+    node.create_subscription(String, '/admittance_controller/mode',
+                             lambda m: emit('mode', mode=m.data), latched)
+    node.create_subscription(Float64MultiArray, '/teleop/joint_velocity',
+                             lambda m: emit('operator', qd1=m.data[0]), stream)
+    end = time.monotonic() + seconds
+    try:
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    except KeyboardInterrupt:
+        pass
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,185 @@
+"""Two hosts over DDS: the robot (driver, sensing, controller) and the operator station (teleop).
+
+The test makes two network namespaces joined by a veth pair, with addresses of its own from
+198.18.0.0/15 (RFC 2544's benchmarking range) that exist only inside them, and runs each side
+with ``FASTDDS_BUILTIN_TRANSPORTS=UDPv4`` (so shared memory does not short-cut the link),
+``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` and ``ROS_STATIC_PEERS`` naming the other side.
+``tc netem`` is missing from this kernel: the link is cut with ``ip link set ... down`` (every
+packet lost both ways) and brought back with ``up``. docs/architecture.md ("Two hosts") has the
+set-up and what protects the graph.
+"""
+
+import json
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, List
+
+import pytest
+
+from conftest import tactile_arm_cmd
+
+pytestmark = pytest.mark.process
+ROOT = Path(__file__).resolve().parents[2]
+PROBE = Path(__file__).resolve().parent / 'netns_probe.py'
+ROBOT_IP, OPERATOR_IP = '198.18.231.1', '198.18.231.2'
+OPERATOR_PERIOD_S = 0.01            # teleop at 100 Hz
+CUT_S = 2.0
+UP = 90.0                           # s: five nodes start on two cores, discovery over UDP
+
+
+def _ip(*args: str) -> None:
+    out = subprocess.run(['ip', *args], capture_output=True, text=True, timeout=30)
+    assert out.returncode == 0, f'ip {" ".join(args)}: {out.stderr}'
+
+
+@dataclass
+class Hosts:
+    robot: str
+    operator: str
+    robot_link: str
+    operator_link: str
+
+    def on(self, side: str, peer: str, cmd: List[str]) -> List[str]:
+        """``cmd`` run in namespace ``side`` as a host of the two-host set-up."""
+        return ['ip', 'netns', 'exec', side, 'env', 'FASTDDS_BUILTIN_TRANSPORTS=UDPv4',
+                'ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET', f'ROS_STATIC_PEERS={peer}'] + cmd
+
+    def robot_cmd(self, cmd: List[str]) -> List[str]:
+        return self.on(self.robot, OPERATOR_IP, cmd)
+
+    def operator_cmd(self, cmd: List[str]) -> List[str]:
+        return self.on(self.operator, ROBOT_IP, cmd)
+
+    def link(self, up: bool) -> None:
+        _ip('-n', self.operator, 'link', 'set', self.operator_link, 'up' if up else 'down')
+
+
+@pytest.fixture
+def two_hosts():
+    if os.geteuid() != 0:
+        pytest.skip('network namespaces need root (CI runs as root)')
+    tag = str(os.getpid() % 100000)
+    hosts = Hosts(f'ta_robot_{tag}', f'ta_operator_{tag}', f'tar{tag}', f'tao{tag}')
+    _ip('netns', 'add', hosts.robot)
+    try:
+        _ip('netns', 'add', hosts.operator)
+        _ip('link', 'add', hosts.robot_link, 'type', 'veth', 'peer', 'name', hosts.operator_link)
+        for ns, link, address in ((hosts.robot, hosts.robot_link, ROBOT_IP),
+                                  (hosts.operator, hosts.operator_link, OPERATOR_IP)):
+            _ip('link', 'set', link, 'netns', ns)
+            _ip('-n', ns, 'addr', 'add', f'{address}/24', 'dev', link)
+            _ip('-n', ns, 'link', 'set', link, 'up')
+            _ip('-n', ns, 'link', 'set', 'lo', 'up')
+        yield hosts
+    finally:
+        for ns in (hosts.operator, hosts.robot):     # the veth pair goes with them
+            subprocess.run(['ip', 'netns', 'del', ns], capture_output=True, timeout=30)
+
+
+class Events:
+    """The robot-side probe's JSON lines, read from its log as they come."""
+
+    def __init__(self, procs, proc) -> None:
+        self.procs, self.proc = procs, proc
+        self.all: List[Dict] = []
+        self._read = 0
+
+    def update(self) -> List[Dict]:
+        text = self.procs.log(self.proc)
+        lines = text[self._read:].split('\n')
+        complete = lines[:-1]
+        self._read += sum(len(line) + 1 for line in complete)
+        for line in complete:
+            if line.startswith('{'):
+                self.all.append(json.loads(line))
+        return self.all
+
+    def wait(self, predicate, timeout: float, what: str) -> Dict:
+        end = time.monotonic() + timeout
+        seen = 0
+        while time.monotonic() < end:
+            events = self.update()
+            for e in events[seen:]:
+                if predicate(e):
+                    return e
+            seen = len(events)
+            assert self.proc.poll() is None, self.procs.log(self.proc)[-2000:]
+            time.sleep(0.05)
+        pytest.fail(f'{what}: not seen in {timeout:g} s')
+
+    def of(self, kind: str, after: float = 0.0, before: float = float('inf')) -> List[Dict]:
+        return [e for e in self.update() if e['kind'] == kind and after <= e['t'] < before]
+
+
+def test_operator_station_and_robot_on_two_hosts_cut_link_stops_the_arm(two_hosts, procs,
+                                                                         tmp_path):
+    h = two_hosts
+    launch = procs.start(h.robot_cmd(tactile_arm_cmd() + ['launch', 'ur5e_taclink']),
+                         name='robot')
+    probe = procs.start(h.robot_cmd([sys.executable, str(PROBE), '600']), name='probe')
+    events = Events(procs, probe)
+    events.wait(lambda e: e['kind'] == 'mode', UP, 'the controller on the robot host')
+    events.wait(lambda e: e['kind'] == 'state', UP, 'joint states on the robot host')
+
+    # 1. the collision demo across the link: the operator drives joint 1 into the gauge
+    toward = ROOT / 'config' / 'teleop_profiles' / 'toward_fixture_0p2.yaml'
+    teleop = procs.start(h.operator_cmd(tactile_arm_cmd() + [
+        'run', 'teleop', '--ros-args', '-p', f'profile_file:={toward}']), name='teleop')
+    events.wait(lambda e: e['kind'] == 'operator', UP, 'the operator on the robot host')
+    events.wait(lambda e: e['kind'] == 'mode' and e['mode'] == 'reactive', 60.0,
+                'the reaction to the gauge, driven from the operator host')
+    events.wait(lambda e: e['kind'] == 'command' and e['qd1'] < -0.01, 20.0,
+                'the arm backing off the gauge')
+    procs.stop(teleop)
+    clear = procs.run(h.robot_cmd(tactile_arm_cmd() + [
+        'service', 'call', '/admittance_controller/clear', 'std_srvs/srv/Trigger']),
+        timeout=60)
+    assert clear.returncode == 0, clear.stdout + clear.stderr
+    events.wait(lambda e: e['kind'] == 'mode' and e['mode'] == 'pass_through', 20.0,
+                'pass-through after ~/clear')
+
+    # 2. the operator drives joint 1 away from the gauge; the link is cut for 2 s
+    away = tmp_path / 'away.yaml'
+    away.write_text('type: constant_speed\nname: away\nn_joints: 6\njoint: 0\nspeed: -0.2\n'
+                    'start_time: 0.0\nramp: 0.0\nduration: .inf\n')
+    teleop = procs.start(h.operator_cmd(tactile_arm_cmd() + [
+        'run', 'teleop', '--ros-args', '-p', f'profile_file:={away}']), name='teleop_away')
+    moving = events.wait(lambda e: e['kind'] == 'state' and e['qd1'] < -0.19, UP,
+                         'the arm following the operator away from the gauge')
+    time.sleep(1.0)
+    cutting = time.time()
+    h.link(up=False)
+    cut = time.time()           # `ip link set down` has returned: the link is down
+    time.sleep(CUT_S)
+    restored = time.time()
+    h.link(up=True)
+    back = events.wait(lambda e: e['kind'] == 'command' and e['stamp'] > restored
+                       and e['qd1'] < -0.19, 30.0, 'the arm following the operator again')
+    assert teleop.poll() is None and launch.poll() is None
+
+    last_operator = max(e['t'] for e in events.of('operator', moving['t'], cut))
+    during = events.of('operator', cut + 0.05, restored)
+    # the times of the arm's own messages are their stamps (the system clock of the step)
+    commands = [e for e in events.of('command', cut - 1.0) if e['stamp'] < restored]
+    zero = min(e['stamp'] for e in commands if e['stamp'] >= cut and abs(e['qd1']) < 1e-9)
+    rest = min(e['stamp'] for e in events.of('state', cut - 1.0)
+               if cut <= e['stamp'] < restored and abs(e['qd1']) < 0.005)
+    held = [e['qd1'] for e in commands if e['stamp'] >= zero]
+    operator_back = min(e['t'] for e in events.of('operator', restored))
+    figures = (f'cut -> commanded zero {1e3 * (zero - cut):.1f} ms (`ip link set down` took '
+               f'{1e3 * (cut - cutting):.1f} ms; the last operator command reached the probe '
+               f'{1e3 * (cut - last_operator):.1f} ms before the cut), cut -> arm at rest '
+               f'{1e3 * (rest - cut):.1f} ms; link up -> operator heard '
+               f'{1e3 * (operator_back - restored):.0f} ms, -> arm follows '
+               f'{1e3 * (back["stamp"] - restored):.0f} ms')
+    print(figures)
+    assert not during, f'{len(during)} operator commands crossed the cut link'
+    assert max(abs(v) for v in held) < 1e-9, 'the arm was commanded during the cut'
+    # commanded zero within 3 operator periods of the cut (+ one 2 ms control step and 8 ms
+    # for the controller's own lag on a loaded machine); the arm then decelerates at its limits
+    assert zero - cut <= 3 * OPERATOR_PERIOD_S + 0.010, figures
+    assert rest - cut <= 0.5, figures
