@@ -268,15 +268,17 @@ RECORDER_NODE = 'bag_recorder'      # tactile_arm.ros.bag_recorder.RecorderOptio
 
 
 def hold_for_recorder(nodes: List[NodeAction]) -> None:
-    """With ``--record``: the driver holds the world at t = 0 until the recorder subscribes to
-    /joint_states (``start_after_subscriber``). Discovery between the recorder and a node that
-    has just started takes up to 2.5 s on this 2-core machine while the others import; the
-    publishers keep 1 s of history for a recorder that joins late (``qos.published``), and
-    with the world held until the recorder listens, every stream the world drives starts in
-    the bag from its first message (issue 11). ``--set`` can still override it."""
+    """With ``--record``: the driver holds the world at t = 0 until the other launched nodes
+    are up and the recorder subscribes to every topic of the graph (``start_after_subscriber``,
+    ``start_after_nodes``). Discovery between the recorder and a node that has just started
+    takes up to 2.5 s on this 2-core machine while the others import; with the world held
+    until the recorder listens to all of them, every stream starts in the bag from its first
+    message (issue 11). ``--set`` can still override it."""
+    others = ','.join(n.name for n in nodes if n.executable != 'arm_driver')
     for n in nodes:
         if n.executable == 'arm_driver':
             n.params.append(('start_after_subscriber', RECORDER_NODE))
+            n.params.append(('start_after_nodes', others))
 
 
 def record_command(directory: str, compression: str) -> List[str]:

@@ -56,6 +56,7 @@ MAX_CATCH_UP_STEPS = 50       # realtime: more steps due than this in one tick i
 MAX_COMMANDS_PER_TICK = 100
 NS = raw_outputs.NS
 WARN_THROTTLE_S = 1.0
+GATE_SETTLE_S = 0.3     # wall s the start gate's condition holds before the world runs
 
 
 def _while_running(callback):
@@ -161,7 +162,11 @@ class ArmDriver(Node):
         # The start gate: the world holds at t = 0, publishing nothing, while it checks that
         # no other driver publishes the arm's joint states (exclusive_check_s), and until the
         # node named in start_after_subscriber listens (launch --record's recorder).
-        now = time.monotonic()
+        self._gate_nodes = [n.strip() for n in self.params['start_after_nodes'].split(',')
+                            if n.strip()]
+        self._gate_missing: List[str] = []
+        self._gate_ready_since: Optional[float] = None
+        now = self._gate_start = time.monotonic()
         self._exclusive_end = now + self.params['exclusive_check_s']
         self._gate_end = now + self.params['start_timeout_s']
         self.other_driver_poll = (PolledSubscription(self, JointState, '/joint_states', SENSOR,
@@ -170,7 +175,9 @@ class ArmDriver(Node):
         self.gate_timer = self.create_timer(0.02, self.start_gate_callback, clock=steady)
         if self.waiting_for:
             self.get_logger().info(f'holding the world at t = 0 until {self.waiting_for} '
-                                   'subscribes to /joint_states')
+                                   'subscribes to every topic of the graph'
+                                   + (f' ({", ".join(self._gate_nodes)} up)'
+                                      if self._gate_nodes else ''))
         # wall periods (the steady clock): diagnostics come also before a first /clock
         self.diag_timer = self.create_timer(self.params['diagnostics_period_s'],
                                             self.diagnostics_callback, clock=steady)
@@ -198,7 +205,31 @@ class ArmDriver(Node):
     def holding_reason(self) -> str:
         if self.other_driver_poll is not None:
             return 'holding at t = 0: checking that no other driver publishes /joint_states'
-        return f'holding at t = 0 until {self.waiting_for} subscribes to /joint_states'
+        return (f'holding at t = 0 until {self.waiting_for} subscribes to every topic ('
+                + '; '.join(self._gate_missing[:3]) + ')')
+
+    def _listens(self, topic: str) -> bool:
+        """Whether the node start_after_subscriber names, or a hidden helper of it
+        (`_<node>_<what>`, where polled subscriptions and the recorder's live), subscribes to
+        ``topic``."""
+        helper = f'_{self.waiting_for}_'
+        return any(i.node_name == self.waiting_for or i.node_name.startswith(helper)
+                   for i in self.get_subscriptions_info_by_topic(topic))
+
+    def not_yet_recorded(self) -> List[str]:
+        """What start_after_subscriber's node does not listen to yet: the nodes of
+        start_after_nodes that are not up, and every visible topic with a publisher that it
+        does not subscribe to; empty when the world may run."""
+        up = set(self.get_node_names())
+        missing = [f'node {n} not up' for n in self._gate_nodes if n not in up]
+        if missing:
+            return missing
+        for topic, _types in self.get_topic_names_and_types():
+            if any(part.startswith('_') for part in topic.split('/')):
+                continue            # hidden topics: not recorded
+            if self.count_publishers(topic) and not self._listens(topic):
+                missing.append(f'not on {topic}')
+        return missing
 
     def other_joint_state_publishers(self) -> List[str]:
         """Other publishers of /joint_states: any message while this driver has published
@@ -230,22 +261,27 @@ class ArmDriver(Node):
             self.other_driver_poll.destroy()
             self.other_driver_poll = None
         if self.waiting_for:
-            # the node, or a hidden helper of it (`_<node>_<what>`, as polled subscriptions
-            # and the recorder's subscriptions live on)
-            helper = f'_{self.waiting_for}_'
-            listening = any(i.node_name == self.waiting_for or i.node_name.startswith(helper)
-                            for i in self.get_subscriptions_info_by_topic('/joint_states'))
-            if not listening and now < self._gate_end:
-                return
-            if listening:
-                self.get_logger().info(f'{self.waiting_for} subscribes to /joint_states: '
-                                       'starting')
+            missing = self.not_yet_recorded()
+            if missing:
+                self._gate_ready_since = None
+                if now < self._gate_end:
+                    self._gate_missing = missing
+                    return
+                self.get_logger().warn(
+                    f'{self.waiting_for} does not yet subscribe to everything after '
+                    f'{self.params["start_timeout_s"]:g} s ({"; ".join(missing[:5])}): '
+                    'starting anyway')
             else:
-                self.get_logger().warn(f'{self.waiting_for} did not subscribe to /joint_states '
-                                       f'in {self.params["start_timeout_s"]:g} s: starting '
-                                       'anyway')
+                if self._gate_ready_since is None:
+                    self._gate_ready_since = now
+                if now - self._gate_ready_since < GATE_SETTLE_S:
+                    return      # publishers created just after their node: a moment more
+                self.get_logger().info(f'{self.waiting_for} subscribes to every topic of the '
+                                       'graph: starting')
             self.waiting_for = ''
         self.destroy_timer(self.gate_timer)
+        self.get_logger().info(f'no other publisher of /joint_states: the world runs (held '
+                               f'{now - self._gate_start:.2f} s at t = 0)')
         self.start()
 
     # --- parameters --------------------------------------------------------------------------

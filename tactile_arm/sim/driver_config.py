@@ -34,9 +34,13 @@ ARM_DRIVER_PARAMS = (
               read_only=True),
     ParamSpec('start_after_subscriber', '',
               'Hold the world at t = 0, publishing nothing, until the node of this name '
-              'subscribes to /joint_states ("": start at once). `tactile-arm launch --record` '
-              'sets bag_recorder, so that the bag has the run from its first message',
-              read_only=True),
+              'subscribes to every topic of the graph that has a publisher ("": start at '
+              'once). `tactile-arm launch --record` sets bag_recorder, so that the bag has the '
+              'run from its first message', read_only=True),
+    ParamSpec('start_after_nodes', '',
+              'With start_after_subscriber: also until these nodes (comma-separated names) '
+              'are up, so that their topics are in the graph; launch --record names the '
+              'launched nodes', read_only=True),
     ParamSpec('exclusive_check_s', 1.0,
               'Before its first step, watch this long (wall s) for another publisher of '
               '/joint_states (another arm_driver on the domain): if there is one, refuse to '

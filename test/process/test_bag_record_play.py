@@ -86,12 +86,13 @@ def stamps_s(items) -> np.ndarray:
 
 
 def test_record_the_driver_then_read_back_independently(procs, tmp_path):
-    procs.start(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
-                                     'publish_clock:=true'], name='arm_driver')
+    driver = procs.start(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
+                                              'publish_clock:=true'], name='arm_driver')
     bag = tmp_path / 'driver_bag'
     recorder = start_recorder(procs, bag, '/joint_states', '/clock', '/diagnostics')
     wait_for_log(procs, recorder, ['recording /joint_states', 'recording /clock',
                                    'recording /diagnostics'])
+    wait_for_log(procs, driver, ['the world runs'])     # after its start check
     time.sleep(3.0)   # let it record (not an assertion)
     assert procs.stop(recorder, signal.SIGINT, timeout=20) == 0, procs.log(recorder)
     log = procs.log(recorder)
@@ -122,11 +123,12 @@ def test_record_the_driver_then_read_back_independently(procs, tmp_path):
 
 
 def test_sigkill_loses_at_most_the_last_chunk_and_reindex_repairs(procs, tmp_path):
-    procs.start(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
-                                     'publish_clock:=true'], name='arm_driver')
+    driver = procs.start(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
+                                              'publish_clock:=true'], name='arm_driver')
     bag = tmp_path / 'killed'
     recorder = start_recorder(procs, bag, '/joint_states', '/clock', '--flush-period', '0.5')
     wait_for_log(procs, recorder, ['recording /joint_states', 'recording /clock'])
+    wait_for_log(procs, driver, ['the world runs'])     # after its start check
     time.sleep(3.0)   # let it record (not an assertion)
     killed_ns = time.time_ns()
     procs.stop(recorder, signal.SIGKILL)
@@ -259,4 +261,4 @@ def test_launch_record_has_every_stream_from_its_first_message(procs, tmp_path):
     forces = [np.linalg.norm([d.wrench.force.x, d.wrench.force.y, d.wrench.force.z])
               for *_, d in messages['/contact/wrench']]
     assert max(forces) > 0.1, 'the press cycle touched the gauge: a contact force in the bag'
-    assert 'bag_recorder subscribes to /joint_states: starting' in out.stdout
+    assert 'bag_recorder subscribes to every topic of the graph: starting' in out.stdout
