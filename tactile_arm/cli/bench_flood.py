@@ -53,6 +53,7 @@ def publish_flood(kind: str, rate: float, duration: float) -> None:
     end = time.monotonic() + 20.0
     while pub.get_subscription_count() == 0 and time.monotonic() < end:
         time.sleep(0.05)
+    print('publishing', flush=True)     # the window of the benchmark starts now
     sent, start = 0, time.monotonic()
     while True:                 # the commands due, then a sleep of 1 ms: a timer, not a spin
         now = time.monotonic()
@@ -119,17 +120,31 @@ def bench_flood(args) -> int:
                     [sys.executable, '-m', 'tactile_arm.cli.bench_flood', kind, str(args.rate),
                      str(args.duration)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                     env=child_env(), text=True)
-                spin_for(1.5)                    # its discovery: the flood starts within it
+                # its start and discovery (seconds on a loaded machine): spin until it says it
+                # publishes, so that the window holds the flood and nothing of its start-up
+                fd = flood.stdout.fileno()
+                os.set_blocking(fd, False)
+                said, end = '', time.monotonic() + 60.0
+                while 'publishing' not in said and flood.poll() is None \
+                        and time.monotonic() < end:
+                    spin_for(0.02)
+                    try:
+                        said += os.read(fd, 65536).decode()
+                    except BlockingIOError:
+                        pass
+                os.set_blocking(fd, True)
             arrivals.clear()
             n_loops, before = len(loops), dict(commands[-1]) if commands else {}
-            spin_for(args.duration - (1.5 if flood else 0.0))
+            spin_for(args.duration)
             window = loops[n_loops + 1:]          # whole diagnostic periods inside the flood
             gaps = np.diff(np.asarray(arrivals)) * 1e3 if len(arrivals) > 1 else np.zeros(1)
+            in_window = len(arrivals)
             rtf = [float(w['real_time_factor']) for w in window]
             sent = {'sent': 0, 'seconds': 1.0}
             if flood is not None:
                 out, _ = flood.communicate(timeout=60)
-                sent = json.loads(out.strip().splitlines()[-1])
+                sent = json.loads((said + out).strip().splitlines()[-1])
+                spin_for(1.2)       # the driver's counts of the flood's last commands
             after = commands[-1] if commands else {}
 
             def grew(key: str) -> int:
@@ -139,8 +154,7 @@ def bench_flood(args) -> int:
                 'real_time_factor_mean': float(np.mean(rtf)) if rtf else float('nan'),
                 'real_time_factor_min': float(np.min(rtf)) if rtf else float('nan'),
                 'joint_states_max_gap_ms': float(gaps.max()),
-                'joint_states_rate_hz': len(arrivals) / max(
-                    args.duration - (1.5 if flood else 0.0), 1e-9),
+                'joint_states_rate_hz': in_window / max(args.duration, 1e-9),
                 'accepted': grew('accepted'),
                 'refused': grew('non_finite') + grew('wrong_length') + grew('malformed'),
             }
