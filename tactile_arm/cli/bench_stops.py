@@ -44,19 +44,6 @@ def register_bench(bsub) -> None:
     p.set_defaults(bench_main=bench_stops)
 
 
-def _children(pid: int) -> List[int]:
-    out = []
-    for entry in os.listdir('/proc'):
-        if entry.isdigit():
-            try:
-                with open(f'/proc/{entry}/stat') as fh:
-                    if int(fh.read().rsplit(')', 1)[1].split()[1]) == pid:
-                        out.append(int(entry))
-            except (FileNotFoundError, ProcessLookupError, IndexError, ValueError):
-                pass
-    return out
-
-
 def _alive(pid: int) -> bool:
     try:
         with open(f'/proc/{pid}/stat') as fh:
@@ -115,7 +102,7 @@ class _FirstState:
 
 def _one_stop(k: int, scenario: str, first: _FirstState, max_delay: float,
               out_path: Path) -> Dict[str, object]:
-    from tactile_arm.cli.env import catches_signal, child_env
+    from tactile_arm.cli.env import catches_signal, child_env, child_pids
     cmd = [sys.executable, '-m', 'tactile_arm.cli.main', 'launch', scenario, 'teleop:=true',
            '--set', f'teleop.profile_file={PROFILES[scenario]}']
     phase = (k * GOLDEN) % 1.0
@@ -136,7 +123,7 @@ def _one_stop(k: int, scenario: str, first: _FirstState, max_delay: float,
                 up = first.wait(proc, START_TIMEOUT_S)
                 delay = phase * max_delay
                 first.idle(delay)
-            children = _children(proc.pid)
+            children = child_pids(proc.pid)
             sent = time.monotonic()
             if proc.poll() is None:
                 os.kill(proc.pid, signal.SIGINT)

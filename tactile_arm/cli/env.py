@@ -5,7 +5,7 @@ import signal
 import subprocess
 import sys
 from pathlib import Path
-from typing import Optional, Tuple
+from typing import List, Optional, Tuple
 
 
 def ensure_ament_prefix() -> None:
@@ -33,6 +33,20 @@ def proc_stat(pid: int) -> Optional[Tuple[int, float]]:
     except (FileNotFoundError, ProcessLookupError):
         return None
     return int(fields[1]), (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def child_pids(pid: int) -> List[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    children = []
+    for entry in os.listdir('/proc'):
+        if entry.isdigit():
+            try:
+                stat = proc_stat(int(entry))
+            except (ValueError, IndexError):
+                continue
+            if stat is not None and stat[0] == pid:
+                children.append(int(entry))
+    return children
 
 
 def catches_signal(pid: int, sig: int) -> Optional[bool]:

@@ -322,7 +322,7 @@ class ArmDriver(Node):
             if self.world.protective_stop.latched:
                 self.counts['commands_during_protective_stop'] += 1
             self.world.command_velocity(values)
-        if self.lockstep:
+        if self.lockstep and self.timer is not None:    # not while the start gate holds
             self.counts['lockstep_commands'] += 1
             self._last_command_wall = time.monotonic()
             self.advance(self.params['lockstep_steps_per_command'])

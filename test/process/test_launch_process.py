@@ -8,6 +8,7 @@ import pytest
 from sensor_msgs.msg import JointState
 
 from conftest import tactile_arm_cmd
+from tactile_arm.cli.env import child_pids
 from ros_probe import GraphProbe
 
 pytestmark = pytest.mark.process
@@ -22,26 +23,13 @@ def _pid_alive(pid: int) -> bool:
         return fh.read().rsplit(')', 1)[1].split()[0] != 'Z'
 
 
-def _child_pids(pid: int):
-    out = []
-    for entry in os.listdir('/proc'):
-        if entry.isdigit():
-            try:
-                with open(f'/proc/{entry}/stat') as fh:
-                    if int(fh.read().rsplit(')', 1)[1].split()[1]) == pid:
-                        out.append(int(entry))
-            except (FileNotFoundError, ProcessLookupError):
-                pass
-    return out
-
-
 def test_launch_starts_the_scenario_and_stops_it_cleanly_on_sigterm(procs):
     launch = procs.start(tactile_arm_cmd() + ['launch', 'ur5e_taclink', 'link:=stiff'],
                          name='launch')
     with GraphProbe() as probe:
         states = probe.collect(JointState, '/joint_states')
         assert probe.spin_until(lambda: len(states) > 5, 40.0), procs.log(launch)
-    children = _child_pids(launch.pid)
+    children = child_pids(launch.pid)
     assert children, 'launch has no child processes'
     os.kill(launch.pid, signal.SIGTERM)
     assert launch.wait(20) == 0, procs.log(launch)
@@ -99,7 +87,7 @@ def test_compose_runs_the_sensing_nodes_in_one_process_and_refuses_unknown_nodes
                                 and len(operator) > 5, 60.0), procs.log(launch)[-3000:]
     # each child: <venv python> <prefix>/lib/tactile_arm/<executable> ...
     names = sorted(os.path.basename(open(f'/proc/{p}/cmdline').read().split('\0')[1])
-                   for p in _child_pids(launch.pid))
+                   for p in child_pids(launch.pid))
     assert names == ['arm_driver', 'container'], names
     os.kill(launch.pid, signal.SIGTERM)
     assert launch.wait(30) == 0, procs.log(launch)[-3000:]
