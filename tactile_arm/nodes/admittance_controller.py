@@ -57,7 +57,6 @@ from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.sim.driver_config import CONTROL_RATE_HZ
 
 COMMAND_TOPIC = '/joint_velocity_controller/commands'
-WARN_THROTTLE_S = 1.0
 HOLD_LOG_THROTTLE_S = 10.0
 ENGAGED = ('reactive', 'stopped')
 CONTACT_FRAMES = ('', 'world')
@@ -88,7 +87,7 @@ class AdmittanceController(Node):
         self.controller = CollisionController(controller_config(p), self.kinematics)
         self.joint_names = list(self.kinematics.joints)
         self.counts = diag.Counts()
-        self._refusals = diag.Refusals(self.get_logger(), self.counts, WARN_THROTTLE_S)
+        self._refusals = diag.Refusals(self.get_logger(), self.counts, diag.WARN_PERIOD_S)
         self._time_resets: Deque[float] = deque()     # wall times the state time jumped back
         self._two_sources_until = -1.0
         self._index_cache: Dict[Tuple[str, ...], Optional[List[int]]] = {}
@@ -379,7 +378,7 @@ class AdmittanceController(Node):
         elif old == FAIL_SAFE:
             log.info(f't={t:.3f} s: contact estimate back: fail-safe cleared ({step.mode})')
         elif step.mode == 'refused':
-            log.warn(f't={t:.3f} s: {step.reason}', throttle_duration_sec=WARN_THROTTLE_S)
+            log.warn(f't={t:.3f} s: {step.reason}', throttle_duration_sec=diag.WARN_PERIOD_S)
         elif step.mode == HOLD:
             log.info(f't={t:.3f} s: {step.reason}', throttle_duration_sec=HOLD_LOG_THROTTLE_S)
         elif old == HOLD and step.mode == 'pass_through':

@@ -55,7 +55,6 @@ MAX_CATCH_UP_STEPS = 50       # realtime: more steps due than this in one tick i
 # realtime: commands read at one tick, at most (more than the subscription's history of 10)
 MAX_COMMANDS_PER_TICK = 100
 NS = raw_outputs.NS
-WARN_THROTTLE_S = 1.0
 GATE_SETTLE_S = 0.3     # wall s the start gate's condition holds before the world runs
 
 
@@ -92,7 +91,7 @@ class ArmDriver(Node):
             self.world.set_joint_positions(self.start_q)
         spec = self.world.spec
         self.counts = diag.Counts()
-        self._refusals = diag.Refusals(self.get_logger(), self.counts, WARN_THROTTLE_S)
+        self._refusals = diag.Refusals(self.get_logger(), self.counts, diag.WARN_PERIOD_S)
         self.joint_names = list(spec.joints)
         rate = self.params['physics_rate_hz']
         self.dt = 1.0 / rate
@@ -469,7 +468,7 @@ class ArmDriver(Node):
                 f'{self.params["skin_region"]}): the skin is rigid there and the camera sees '
                 'no deformation; start the driver with skin_region:=full for contacts there '
                 f'(x{self.counts["contacts_outside_soft_skin"]})',
-                throttle_duration_sec=WARN_THROTTLE_S)
+                throttle_duration_sec=diag.WARN_PERIOD_S)
         if self.patch_pubs:
             stamp = _time(stamp_ns)
             for patch, pub in self.patch_pubs.items():

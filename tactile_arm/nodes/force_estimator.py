@@ -59,7 +59,6 @@ from tactile_arm.ros.raw_inputs import (
 from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.skin.node_config import split_names
 
-WARN_THROTTLE_S = 2.0
 REGION_FIELDS = ('x', 'y', 'z', 'intensity_sum', 'normal_force', 'label', 'patch')
 HISTORY = 200          # joint states and torques kept (0.2 s at 1 kHz)
 MAX_PENDING_FRAMES = 50
@@ -370,7 +369,7 @@ class TacLinkPath:
         # its own (throttled) call site: a fault is never hidden behind other input warnings
         self.node.get_logger().error(f'TacLink sensor fault: {reason} '
                                      f'(x{sum(self.faults.values())})',
-                                     throttle_duration_sec=WARN_THROTTLE_S)
+                                     throttle_duration_sec=diag.WARN_PERIOD_S)
 
     def add_image(self, camera: int, buffer: bytes) -> None:
         """One serialized image of ``camera``: checked, then paired (or a fault)."""
@@ -471,6 +470,7 @@ class ForceEstimator(Node):
             if 'taxel' in self.source_names else []
         self.arm = ArmModel.from_name(self.params['model'], joints, patches)
         self.counts = diag.Counts()
+        self._refusals = diag.Refusals(self.get_logger(), self.counts, diag.WARN_PERIOD_S)
         self.newest_stamp = -np.inf
         self.inputs = JointInputs(self, joints)
         # The TacLink path alone needs only the joint positions nearest an image pair's
@@ -541,9 +541,7 @@ class ForceEstimator(Node):
             self.newest_stamp = t
 
     def reject(self, key: str, message: str) -> None:
-        self.counts[key] += 1
-        self.get_logger().warn(f'{message} (x{self.counts[key]})',
-                               throttle_duration_sec=WARN_THROTTLE_S)
+        self._refusals(key, message)          # counted; a warning throttled per kind
 
     def inputs_at(self, t: float) -> Optional[Tuple[np.ndarray, np.ndarray,
                                                      Optional[np.ndarray], np.ndarray]]:

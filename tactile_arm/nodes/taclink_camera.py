@@ -43,7 +43,6 @@ from tactile_arm.taclink.node_config import (
 from tactile_arm.taclink.renderer import ENCODING, TacLinkRenderer
 
 NODES_TOPIC = '/sim/taclink/nodes'
-WARN_THROTTLE_S = 2.0
 CLOUDS_WAITING_MAX = 100          # newer skin states looked at behind one (the SENSOR depth)
 REFUSALS = ('malformed', 'wrong_fields', 'wrong_frame', 'wrong_count', 'non_finite',
             'implausible')
@@ -62,6 +61,7 @@ class TacLinkCamera(Node):
         self.cameras = taclink_cameras(self.geometry, self.intrinsics)
         self.build_renderer()
         self.counts = diag.Counts()
+        self._refusals = diag.Refusals(self.get_logger(), self.counts, diag.WARN_PERIOD_S)
         # serialized once: each frame patches the stamp (ros/raw_outputs.py; a typed Image
         # publish costs about 100 us more than the bytes)
         self.info_msgs = [camera_info_template(k, frame) for k, frame in zip(self.intrinsics,
@@ -125,9 +125,7 @@ class TacLinkCamera(Node):
         self.counts['frame_pairs'] += 1
 
     def reject(self, key: str, message: str) -> None:
-        self.counts[f'refused_{key}'] += 1
-        self.get_logger().warn(f'{message} (x{self.counts[f"refused_{key}"]})',
-                               throttle_duration_sec=WARN_THROTTLE_S)
+        self._refusals(f'refused_{key}', message)     # counted; a warning throttled per kind
 
     # --- diagnostics -------------------------------------------------------------------------
     def diagnostics_callback(self) -> None:

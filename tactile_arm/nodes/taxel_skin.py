@@ -38,7 +38,6 @@ from tactile_arm.skin.surface import CylinderPatch, patch_placements, PatchSkin
 from tactile_arm.skin.taxel import TaxelArray
 
 CONTACT_FIELDS = ('x', 'y', 'z', 'fx', 'fy', 'fz')
-WARN_THROTTLE_S = 2.0
 JUMP_BACK_S = 1.0      # contacts this far behind the last image: the simulation was reset
 
 
@@ -58,6 +57,7 @@ class TaxelSkin(Node):
         self.skins: Dict[str, PatchSkin] = {}
         self.build_skins()
         self.counts = diag.Counts()
+        self._refusals = diag.Refusals(self.get_logger(), self.counts, diag.WARN_PERIOD_S)
         self.latest: Dict[str, Optional[bytes]] = {p: None for p in self.patch_names}
         self.last_stamp = -1.0
         self.image_pubs = {p: self.create_publisher(Image, f'/skin/{p}/taxels', PUBLISHED_STREAM)
@@ -138,9 +138,7 @@ class TaxelSkin(Node):
         return msg
 
     def reject(self, key: str, message: str) -> None:
-        self.counts[key] += 1
-        self.get_logger().warn(f'{message} (x{self.counts[key]})',
-                               throttle_duration_sec=WARN_THROTTLE_S)
+        self._refusals(key, message)          # counted; a warning throttled per kind
 
     def diagnostics_callback(self) -> None:
         c = self.counts

@@ -30,8 +30,6 @@ from tactile_arm.sim.driver_config import CONTROL_RATE_HZ
 from tactile_arm.torque.node_config import calibration_path, sensor_array, TORQUE_SENSORS_PARAMS
 from tactile_arm.torque.vector_reader import VectorReader
 
-WARN_THROTTLE_S = 2.0
-
 
 class TorqueSensors(Node):
     """/joint_states effort -> /joint_torques through the sensor models."""
@@ -45,6 +43,7 @@ class TorqueSensors(Node):
         self.reader = VectorReader(self.sensors)        # the same readings, one numpy pass
         self.joints = tuple(self.sensors.names)
         self.counts = diag.Counts()
+        self._refusals = diag.Refusals(self.get_logger(), self.counts, diag.WARN_PERIOD_S)
         self.saturated = np.zeros(len(self.joints), dtype=np.int64)
         self.saturated_now = np.zeros(len(self.joints), dtype=bool)
         self._index = JointIndex(self.joints)
@@ -96,9 +95,7 @@ class TorqueSensors(Node):
         self.saturated_now = reading.saturated
 
     def reject(self, key: str, message: str) -> None:
-        self.counts[key] += 1
-        self.get_logger().warn(f'{message} (x{self.counts[key]})',
-                               throttle_duration_sec=WARN_THROTTLE_S)
+        self._refusals(key, message)          # counted; a warning throttled per kind
 
     def diagnostics_callback(self) -> None:
         c = self.counts

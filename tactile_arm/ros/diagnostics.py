@@ -17,6 +17,10 @@ class Counts(Counter):
     """Named event counts (rejected inputs, faults) reported on /diagnostics."""
 
 
+# s between two warnings of one kind, in every node (refused inputs, faults, lateness)
+WARN_PERIOD_S = 1.0
+
+
 class Refusals:
     """Count a refused input and warn, throttled for each kind apart.
 
