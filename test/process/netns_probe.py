@@ -2,9 +2,9 @@
 
 It prints one JSON line per event with the system clock's time of its arrival (the namespaces
 share the machine's clock, so the test compares these times with its own): joint 1's position
-and velocity from /joint_states and the controller's commanded joint-1 velocity, each with its
-stamp (the driver stamps from the system clock), the controller's mode, and each
-/teleop/joint_velocity that reached this side.
+and velocity from /joint_states and the controller's commanded joint-1 velocity when they
+change, each with its stamp (the driver stamps from the system clock), the controller's mode,
+and each /teleop/joint_velocity that reached this side.
 """
 
 import json
@@ -31,11 +31,27 @@ def main() -> int:
     def stamp(m) -> float:
         return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
 
-    node.create_subscription(JointState, '/joint_states', lambda m: emit(
-        'state', stamp=stamp(m), q1=m.position[0], qd1=m.velocity[0]), stream)
+    # The 500 Hz streams: a line when joint 1's value changes (or every 50th message), so
+    # that the probe keeps up on a loaded machine; the stamps carry the times that count.
+    last = {}
+
+    def changed(kind: str, value: float, tolerance: float) -> bool:
+        before, n = last.get(kind, (None, 0))
+        report = before is None or abs(value - before) > tolerance or n >= 49
+        last[kind] = (value if report else before, 0 if report else n + 1)
+        return report
+
+    def on_state(m) -> None:
+        if changed('state', m.velocity[0], 5e-4):
+            emit('state', stamp=stamp(m), q1=m.position[0], qd1=m.velocity[0])
+
+    def on_command(m) -> None:
+        if changed('command', m.velocity[0], 1e-9):
+            emit('command', stamp=stamp(m), qd1=m.velocity[0])
+
+    node.create_subscription(JointState, '/joint_states', on_state, stream)
     node.create_subscription(JointState, '/admittance_controller/commanded_velocity',
-                             lambda m: emit('command', stamp=stamp(m), qd1=m.velocity[0]),
-                             stream)
+                             on_command, stream)
     node.create_subscription(String, '/admittance_controller/mode',
                              lambda m: emit('mode', mode=m.data), latched)
     node.create_subscription(Float64MultiArray, '/teleop/joint_velocity',

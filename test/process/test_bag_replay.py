@@ -86,11 +86,13 @@ def compare_estimates(expected: Sequence[WrenchStamped], got: Sequence[WrenchSta
     return len(common) / max(1, len(want)), identical, max(diffs, default=math.inf), contacts
 
 
-def play(procs, bag: Path, topics: Sequence[str], probe: GraphProbe, done_timeout: float):
+def play(procs, bag: Path, topics: Sequence[str], probe: GraphProbe, done_timeout: float,
+         rate: float = 1.0):
     """``tactile-arm bag play`` of ``topics`` once the node subscribed to them; spins the
     probe until the player exits."""
     player = procs.start(tactile_arm_cmd() + ['bag', 'play', str(bag), '--topics', *topics,
-                                              '--wait-for-subscribers', '30'], name='play')
+                                              '--wait-for-subscribers', '30',
+                                              '--rate', f'{rate:g}'], name='play')
     assert probe.spin_until(lambda: player.poll() is not None, done_timeout), procs.log(player)
     assert player.returncode == 0, procs.log(player)
     probe.spin_for(1.0)                                     # the last outputs arrive
@@ -123,8 +125,11 @@ def test_taclink_estimator_replays_the_soft_collision_bag(procs):
         got = probe.collect(WrenchStamped, '/contact/wrench')
         got_points = probe.collect(PointStamped, '/contact/point')
         wait_for_publisher(probe, '/contact/wrench')
+        # at half speed: the estimator works on the newest complete pair and drops the ones it
+        # is behind on (issue 10), and a loaded CI machine made it drop 5-8 of 99 at 1x; the
+        # estimates are in sim time (the bag's /clock), so the rate does not change them
         play(procs, bag, ['/clock', '/joint_states', '/taclink/cam0/image_raw',
-                          '/taclink/cam1/image_raw'], probe, UP)
+                          '/taclink/cam1/image_raw'], probe, UP, rate=0.5)
     assert node.poll() is None, procs.log(node)
     coverage, identical, worst, contacts = compare_estimates(expected, got)
     print(f'TacLink replay: {coverage:.1%} of {len(expected)} stamps, {identical:.1%} identical, '
