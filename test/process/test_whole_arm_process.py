@@ -66,25 +66,37 @@ class Matcher:
     def gt_force(self) -> float:
         return float(np.linalg.norm(_vec(self.gt_wrench[-1]))) if self.gt_wrench else 0.0
 
-    def errors(self, settle_s: float = 0.3) -> List[Tuple[float, float, float]]:
-        gt_f = {from_time(m.header.stamp): _vec(m) for m in self.gt_wrench}
+    def errors(self, settle_s: float = 0.3,
+               max_dt_s: float = 0.006) -> List[Tuple[float, float, float]]:
+        """Each estimate against the ground truth nearest in time (within ``max_dt_s``): the
+        estimator stamps like the newest taxel images it used (500 Hz steps), the truth comes
+        at 100 Hz, and the phase between the two depends on when the estimator runs (an exact
+        stamp match found 14 frames in 60 s once in CI); the press is held still."""
+        gt_t = np.array([from_time(m.header.stamp) for m in self.gt_wrench])
+        gt_f = [_vec(m) for m in self.gt_wrench]
         gt_p = {from_time(m.header.stamp): _vec(m) for m in self.gt_point}
         est_p = {from_time(m.header.stamp): _vec(m) for m in self.point}
-        pressed = sorted(t for t, f in gt_f.items() if np.linalg.norm(f) >= 2.0)
+        pressed = sorted(t for t, f in zip(gt_t, gt_f) if np.linalg.norm(f) >= 2.0)
         if not pressed:
             return []
+        order = np.argsort(gt_t)
+        gt_sorted = gt_t[order]
         out = []
         for m in self.wrench:
             t = from_time(m.header.stamp)
-            if t < pressed[0] + settle_s or t not in gt_f or t not in est_p or t not in gt_p:
+            if t < pressed[0] + settle_s or t not in est_p:
                 continue
-            f, g = _vec(m), gt_f[t]
+            i = int(np.clip(np.searchsorted(gt_sorted, t), 1, len(gt_sorted) - 1))
+            j = order[i if abs(gt_sorted[i] - t) < abs(gt_sorted[i - 1] - t) else i - 1]
+            if abs(gt_t[j] - t) > max_dt_s or gt_t[j] not in gt_p:
+                continue
+            f, g = _vec(m), gt_f[j]
             if np.linalg.norm(g) < 2.0:
                 continue
             cos = f @ g / (np.linalg.norm(f) * np.linalg.norm(g) + 1e-12)
             out.append((100.0 * abs(np.linalg.norm(f) - np.linalg.norm(g)) / np.linalg.norm(g),
                         math.degrees(math.acos(max(-1.0, min(1.0, cos)))),
-                        1e3 * float(np.linalg.norm(est_p[t] - gt_p[t]))))
+                        1e3 * float(np.linalg.norm(est_p[t] - gt_p[gt_t[j]]))))
         return out
 
 
