@@ -201,6 +201,10 @@ def test_controller_replays_the_collision_bag(procs, link):
     expected = recorded(bag, '/admittance_controller/commanded_velocity', JointState)
     assert len(expected) >= 400
     params = ['contact_source:=observer', 'link:=stiff'] if link == 'stiff' else []
+    # the bags were recorded with an operator timeout of 0.1 s (since issue 11 the default is
+    # 0.03 s, 3 teleop periods): the replay runs with the recording's value, so that the
+    # player's jitter on a loaded machine is not read as a silent operator
+    params.append('operator_timeout_s:=0.1')
     topics = ['/clock', '/joint_states', '/teleop/joint_velocity']
     if link == 'soft':
         topics += ['/contact/wrench', '/contact/point']
