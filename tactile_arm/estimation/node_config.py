@@ -18,6 +18,7 @@ from tactile_arm.sim.whole_arm_gen import JOINTS
 from tactile_arm.skin.node_config import DEFAULT_PATCHES, split_names
 from tactile_arm.skin.segmentation import WatershedConfig
 from tactile_arm.skin.taxel import SPREAD_MODELS, TaxelArrayConfig
+from tactile_arm.taclink.estimator_config import FRAME_POLICIES
 
 KNOWN_SOURCES = ('taxel', 'taclink')
 
@@ -81,6 +82,10 @@ FORCE_ESTIMATOR_PARAMS = (
               'a relative name is looked up in the package config/', read_only=True),
     ParamSpec('taclink_link_body', 'taclink', 'MJCF body of the TacLink frame',
               read_only=True),
+    ParamSpec('taclink_frames', 'newest',
+              'Image pairs estimated: newest (live, latency-bounded: after a stall only the '
+              'newest pair) or every (a replayed bag: every pair, in stamp order)',
+              choices=FRAME_POLICIES, read_only=True),
 )
 
 

@@ -19,7 +19,8 @@ Sources (``sources`` parameter), each a class below with its own inputs and para
   and ``/contact/<patch>/regions`` (mono8 label image, as the taxel image).
 - ``taclink`` (:class:`TacLinkPath`, paper 001): both camera images -> markers -> nodal
   displacements -> d_c (Eq. 2) -> f_c = alpha_f d_c (Eq. 5), latency-bounded (serialized
-  images, only the newest complete pair estimated). Alone, it keeps ``/joint_states``
+  images, only the newest complete pair estimated; every pair with ``taclink_frames:=every``
+  for replays). Alone, it keeps ``/joint_states``
   serialized and reads only the positions nearest an image pair's stamp (no ``/joint_torques``,
   no acceleration estimate).
 
@@ -327,7 +328,9 @@ class TacLinkPath:
     size, encoding and step checked, the pixels a view of the message bytes); when a frame
     arrives, every message already waiting on the image and joint-state subscriptions is
     taken too, and only the newest complete pair is estimated; the older complete pairs are
-    counted (``pairs_dropped_stale``), not worked through.
+    counted (``pairs_dropped_stale``), not worked through. ``taclink_frames:=every`` works
+    through every pair in stamp order instead, for replayed bags: their estimates then do not
+    depend on how busy the machine was.
     """
 
     name = 'taclink'
@@ -346,7 +349,7 @@ class TacLinkPath:
         self.expected = (cam.width, cam.height)
         from tactile_arm.taclink.node_config import CAMERA_FRAMES
         self.frame_ids = CAMERA_FRAMES          # an image of another frame is a sensor fault
-        self.frames = LatestFramePairs()
+        self.frames = LatestFramePairs(policy=node.params['taclink_frames'])
         body = node.params['taclink_link_body']
         self.body_id = node.arm.model.body(body).id
         self.costs: List[float] = []
@@ -386,15 +389,16 @@ class TacLinkPath:
         def image_callback(buffer: bytes) -> None:
             self.add_image(camera, buffer)
             # What else has arrived is taken now (the joint states last: they are published
-            # before the images of their stamp); only the newest complete pair is estimated.
+            # before the images of their stamp); only the newest complete pair is estimated
+            # (taclink_frames:=newest) or every pair in turn (every).
             for cam, sub in enumerate(self.subs):
                 for waiting in take_waiting(sub, self.MAX_TAKEN):
                     self.add_image(cam, waiting)
             self.node.take_waiting_joint_states()
             pair = self.frames.take()
-            if pair is not None:
-                stamp_ns, image0, image1 = pair
-                self.update(stamp_ns, image0, image1)
+            while pair is not None:                 # one pair, or every one (taclink_frames)
+                self.update(*pair)
+                pair = self.frames.take()
         return image_callback
 
     def update(self, stamp_ns: int, image0: np.ndarray, image1: np.ndarray) -> None:

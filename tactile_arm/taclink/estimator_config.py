@@ -24,9 +24,10 @@ The file (plain YAML, no ``ros__parameters``; paper 001, Eqs. 2, 5, 6)::
 Relative file names are relative to the file's own directory (the package's ``config/``).
 """
 
+import collections
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Deque, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import yaml
@@ -271,20 +272,33 @@ def image_from_cdr(buffer, expected: Tuple[int, int], frame_id: Optional[str] = 
     return (f.sec, f.nanosec), image, fault
 
 
-class LatestFramePairs:
-    """Frame pairing for a latency-bounded estimator: only the newest complete pair.
+FRAME_POLICIES = ('newest', 'every')
 
-    ``add(camera, stamp_ns, frame)`` pairs frames by stamp (``FramePairer``); a complete pair
-    replaces the one waiting, which is counted in ``stale`` (a newer pair made it useless);
-    ``take()`` hands over the waiting pair (stamp_ns, frame0, frame1) once, or None. A node
-    adds every frame that has arrived, then takes: after a stall it estimates the newest
-    pair instead of working through the backlog.
+
+class LatestFramePairs:
+    """Frame pairing for the estimator: the newest complete pair (live) or every one (replays).
+
+    ``add(camera, stamp_ns, frame)`` pairs frames by stamp (``FramePairer``); ``take()`` hands
+    over a complete pair (stamp_ns, frame0, frame1) once, or None. A node adds every frame that
+    has arrived, then takes until None.
+
+    - ``'newest'`` (latency-bounded, live): a complete pair replaces the one waiting, which is
+      counted in ``stale`` (a newer pair made it useless): after a stall the node estimates the
+      newest pair instead of working through the backlog.
+    - ``'every'`` (a bag replayed for evaluation): the complete pairs wait in stamp order, up to
+      ``max_waiting`` (beyond it the oldest is dropped, counted in ``stale``), so the estimates
+      of a replay do not depend on how busy the machine was.
     """
 
-    def __init__(self, max_pending: int = 8) -> None:
+    def __init__(self, max_pending: int = 8, policy: str = 'newest',
+                 max_waiting: int = 256) -> None:
+        if policy not in FRAME_POLICIES:
+            raise ValueError(f'frame policy {policy!r}: known {", ".join(FRAME_POLICIES)}')
         self.pairer = FramePairer(max_pending)
+        self.policy = policy
         self.stale = 0
-        self._waiting: Optional[Tuple[int, Any, Any]] = None
+        self._waiting: Deque[Tuple[int, Any, Any]] = collections.deque()
+        self._bound = 1 if policy == 'newest' else max(1, max_waiting)
 
     @property
     def dropped_unpaired(self) -> int:
@@ -295,14 +309,14 @@ class LatestFramePairs:
         pair = self.pairer.add(camera, stamp_ns, frame)
         if pair is None:
             return False
-        if self._waiting is not None:
+        if len(self._waiting) >= self._bound:
+            self._waiting.popleft()
             self.stale += 1
-        self._waiting = pair
+        self._waiting.append(pair)
         return True
 
     def take(self) -> Optional[Tuple[int, Any, Any]]:
-        pair, self._waiting = self._waiting, None
-        return pair
+        return self._waiting.popleft() if self._waiting else None
 
 
 def contact_in_world(contact: Contact, link_rotation: np.ndarray, link_position: np.ndarray

@@ -74,6 +74,12 @@ def point(m: PointStamped) -> np.ndarray:
     return np.array([m.point.x, m.point.y, m.point.z])
 
 
+def missing(expected: Sequence, got: Sequence) -> str:
+    """The expected stamps not published, as indices into ``expected`` (for a failure)."""
+    have = by_stamp(got)
+    return str([i for i, m in enumerate(expected) if round(stamp_of(m), 6) not in have])
+
+
 def compare_estimates(expected: Sequence[WrenchStamped], got: Sequence[WrenchStamped],
                       tol: float = ESTIMATE_TOL) -> Tuple[float, float, float, int]:
     """(coverage of the expected stamps, fraction identical within ``tol``, worst force
@@ -119,21 +125,21 @@ def test_taclink_estimator_replays_the_soft_collision_bag(procs):
     expected = recorded(bag, '/contact/wrench', WrenchStamped)
     expected_points = recorded(bag, '/contact/point', PointStamped)
     assert len(expected) >= 90 and len(expected_points) >= 30      # the bag has a contact
+    # every image pair in stamp order (taclink_frames:=every): live, the estimator takes only
+    # the newest pair after a stall (issue 10), and once in CI 6 of 99 were dropped even at
+    # half speed; the estimates are in sim time (the bag's /clock): the rate cannot change them
     node = start_node(procs, 'force_estimator', 'force_estimator.yaml', 'sources:=taclink',
-                      'model:=ur5e_taclink', f'joints:={UR5E_JOINTS}')
+                      'model:=ur5e_taclink', f'joints:={UR5E_JOINTS}', 'taclink_frames:=every')
     with GraphProbe('replay_taclink') as probe:
         got = probe.collect(WrenchStamped, '/contact/wrench')
         got_points = probe.collect(PointStamped, '/contact/point')
         wait_for_publisher(probe, '/contact/wrench')
-        # at half speed: the estimator works on the newest complete pair and drops the ones it
-        # is behind on (issue 10), and a loaded CI machine made it drop 5-8 of 99 at 1x; the
-        # estimates are in sim time (the bag's /clock), so the rate does not change them
         play(procs, bag, ['/clock', '/joint_states', '/taclink/cam0/image_raw',
-                          '/taclink/cam1/image_raw'], probe, UP, rate=0.5)
+                          '/taclink/cam1/image_raw'], probe, UP)
     assert node.poll() is None, procs.log(node)
     coverage, identical, worst, contacts = compare_estimates(expected, got)
     print(f'TacLink replay: {coverage:.1%} of {len(expected)} stamps, {identical:.1%} identical, '
-          f'worst |dF| {worst:.2e} N, {contacts} contacts')
+          f'worst |dF| {worst:.2e} N, {contacts} contacts; missing: {missing(expected, got)}')
     assert coverage >= COVERAGE and contacts >= 30
     assert worst <= ESTIMATE_TOL          # one input stream pair: no arrival-order freedom
     want, have = by_stamp(expected_points), by_stamp(got_points)

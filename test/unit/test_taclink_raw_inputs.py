@@ -151,6 +151,22 @@ def test_only_the_newest_complete_pair_is_estimated_the_older_are_counted_stale(
     assert frames.stale == 2
 
 
+def test_every_complete_pair_is_kept_in_stamp_order_for_replays_up_to_a_bound():
+    frames = LatestFramePairs(policy='every', max_waiting=3)
+    for stamp_ns in (20, 30, 40):
+        frames.add(1, stamp_ns, f'{stamp_ns}/1')
+        frames.add(0, stamp_ns, f'{stamp_ns}/0')
+    assert [frames.take() for _ in range(4)] == [(20, '20/0', '20/1'), (30, '30/0', '30/1'),
+                                                 (40, '40/0', '40/1'), None]
+    assert frames.stale == 0
+    for stamp_ns in (50, 60, 70, 80):            # one more than the bound: the oldest goes
+        frames.add(0, stamp_ns, 'x')
+        frames.add(1, stamp_ns, 'y')
+    assert frames.stale == 1 and frames.take()[0] == 60
+    with pytest.raises(ValueError, match='frame policy'):
+        LatestFramePairs(policy='all')
+
+
 @pytest.fixture(scope='module')
 def pressed_images():
     renderer = TacLinkRenderer(G)
