@@ -7,8 +7,11 @@
 #   contact_off_threshold_m    unloading: a reported contact is held down to this depth
 #                              (hysteresis; equal to the on threshold: none)
 #   contact_force_threshold_N  derived: alpha_f * on threshold, the eps_c of Eq. 6 it implies
+#   skin_inertia               take the depths the arm's motion alone makes in the skin (its
+#                              nodes' inertia, predicted from the joint states) off the depths
+#                              read: no false contact when the arm starts, stops or turns fast
 format: tactile_arm.taclink.estimator/1
-alpha_f_N_per_m: 54.04
+alpha_f_N_per_m: 52.92
 contact_on_threshold_m: 0.005
 contact_off_threshold_m: 0.002
 node_threshold_m: 0.002
@@ -19,24 +22,25 @@ learned_model_file: taclink_depth_mlp.npz
 camera_calibrations:
 - taclink_cam0.yaml
 - taclink_cam1.yaml
-contact_force_threshold_N: 0.2702
+skin_inertia: true
+contact_force_threshold_N: 0.2646
 calibration:
   command: tactile-arm calibrate taclink --json taclink_calibration.json --plot docs/taclink_calibration.png
     --write-config
-  date: '2026-12-13'
+  date: '2026-12-17'
   figures:
-    alpha_f_N_per_m: 54.0442
-    min_depth_mm: 5.0754
-    min_force_N: 0.2192
-    release_depth_mm: 2.9207
-    depth_rms_error_mm: 0.2127
-    region_force_deviation_pct: 3.6145
-    region_compare_depth_mm: 23.0
-    force_at_5mm_N: 0.2192
-    force_at_max_depth_N: 1.402
-    location_error_mean_mm: 1.0636
+    alpha_f_N_per_m: 52.9201
+    min_depth_mm: 6.0421
+    min_force_N: 0.262
+    release_depth_mm: 2.955
+    depth_rms_error_mm: 0.5131
+    region_force_deviation_pct: 3.0241
+    region_compare_depth_mm: 24.0
+    force_at_5mm_N: 0.2064
+    force_at_max_depth_N: 1.349
+    location_error_mean_mm: 0.9217
   skin_constants:
-    NODE_MASS: 0.002
+    NODE_MASS: 0.0006815584253470263
     NODE_STIFFNESS: 2.6
     NODE_DAMPING: 0.06
     MEMBRANE_STIFFNESS: 7.0

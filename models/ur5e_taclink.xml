@@ -16,8 +16,9 @@
     <default class="skin_node">
       <joint type="slide" stiffness="2.6" damping="0.06" limited="true"
              armature="0" solreflimit="0.002 1"/>
-      <geom type="sphere" size="0.0075" mass="0.002" contype="2" conaffinity="1"
-            condim="3" friction="0.6 0.005 0.0001" solref="0.004 1" rgba="0.95 0.95 0.95 1"/>
+      <geom type="sphere" size="0.0075" mass="0.000681558" contype="2" conaffinity="1"
+            condim="3" friction="0.6 0.005 0.0001" solref="0.00233505 1"
+            rgba="0.95 0.95 0.95 1"/>
     </default>
     <default class="bone">
       <!-- the inner rigid (acrylic) bone: the gauge meets it once the skin is pressed through;

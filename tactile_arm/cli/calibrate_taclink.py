@@ -145,7 +145,10 @@ alpha_f_N_per_m and the calibration record; the thresholds are kept.
   contact_on_threshold_m     loading: a contact is reported from this depth (the paper: 5 mm)
   contact_off_threshold_m    unloading: a reported contact is held down to this depth
                              (hysteresis; equal to the on threshold: none)
-  contact_force_threshold_N  derived: alpha_f * on threshold, the eps_c of Eq. 6 it implies"""
+  contact_force_threshold_N  derived: alpha_f * on threshold, the eps_c of Eq. 6 it implies
+  skin_inertia               take the depths the arm's motion alone makes in the skin (its
+                             nodes' inertia, predicted from the joint states) off the depths
+                             read: no false contact when the arm starts, stops or turns fast"""
 
 
 def _command_line() -> str:

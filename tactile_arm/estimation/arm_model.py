@@ -28,7 +28,7 @@ velocities (optionally low-pass filtered); with ``qdd = None`` the inertial torq
 (quasi-static, as the paper's slow experiment).
 """
 
-from typing import Dict, Optional, Sequence
+from typing import Dict, Optional, Sequence, Tuple
 
 import mujoco
 import numpy as np
@@ -87,6 +87,13 @@ class ArmModel:
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_comPos(self.model, d)
         mujoco.mj_comVel(self.model, d)
+
+    def body_velocity(self, body_id: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rotation body -> world, velocity of the body frame's origin, angular velocity),
+        in the world, at the state set last by ``set_state``."""
+        res = np.zeros(6)
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, body_id, res, 0)
+        return self.data.xmat[body_id].reshape(3, 3).copy(), res[3:].copy(), res[:3].copy()
 
     def model_torques(self, qdd: Optional[np.ndarray] = None) -> np.ndarray:
         """``M qdd + c + g - tau_passive`` at the state set last (n,), N m."""

@@ -49,14 +49,16 @@ import mujoco
 import numpy as np
 
 from tactile_arm.control.contact_model import ArmKinematics
+from tactile_arm.estimation.arm_model import ArmModel
 from tactile_arm.control.controller import CollisionController
 from tactile_arm.control.node_config import (
     ADMITTANCE_CONTROLLER_PARAMS, check_controller_params, controller_config)
 from tactile_arm.metrics.collision import collision_metrics, CollisionMetrics
 from tactile_arm.params import defaults, validate_all
-from tactile_arm.resources import config_path
+from tactile_arm.resources import config_path, model_path
 from tactile_arm.sim.mjcf_gen import FIXTURE_OFFSET_RAD
 from tactile_arm.sim.world import GAUGE_SKIN_REGION, ArmWorld, WorldConfig
+from tactile_arm.taclink.skin_inertia import LinkMotion, SkinInertia
 
 # Active skin region of the batch model: the rings and azimuths around the gauge fixture
 # (docs/experiments.md: checked against the full skin).
@@ -213,6 +215,12 @@ class _TacLinkSensing:
         self.renderer = copy.deepcopy(renderer)       # as built: the same as a new one
         self.estimator = copy.deepcopy(estimator)     # the force_estimator node's settings
         self.link_id = world.model.body('taclink').id
+        # the skin's own inertia, predicted from the joint states as the node does (the full
+        # MJCF's skin; the batch's merged nodes do not move, and an inward prediction there
+        # only takes off depth that is not read)
+        self.inertia = (copy.deepcopy(_pristine_skin_inertia())
+                        if taclink_settings().skin_inertia else None)
+        self._arm = ArmModel(world.model, world.spec.joints) if self.inertia else None
         self.latency = cfg.sensing_latency_s
         self.pending: Deque[Delivery] = deque()
         # a static skin: no node moved more than this since the last rendered frame
@@ -221,6 +229,7 @@ class _TacLinkSensing:
         self._rendered: Optional[np.ndarray] = None     # node positions of the last render
         self._last_contact = True                       # the last rendered frame's outcome
         self.frames: List[Tuple[float, bool, bool]] = []
+        self.estimated_depth = 0.0      # d_c (Eq. 2) of the last estimated frame, m
         # each node's slide joint runs along its inward normal: its position is the node's
         # depth (Eq. 1 along -u_i); the merged nodes are at rest
         m, prefix = world.model, world.spec.skin_node_prefix
@@ -242,13 +251,14 @@ class _TacLinkSensing:
             self.pending.append((t + self.latency, np.zeros(3), None))
             return
         images = self.renderer.render_nodes(nodes)
-        est = self.estimator.estimate(images)
+        est = self.estimator.estimate(images, inertial_depths=self._inertial_depths(t))
         if not static:
             self._rendered = nodes
         if not est.ok:      # a faulty frame: the estimator publishes nothing
             self._last_contact = True
             self.frames.append((t, static, False))
             return
+        self.estimated_depth = float(est.contact_depth)
         self._last_contact = bool(est.contacts)
         self.frames.append((t, static, self._last_contact))
         if not est.contacts:        # a zero wrench
@@ -259,6 +269,12 @@ class _TacLinkSensing:
         rot = self.world.data.xmat[self.link_id].reshape(3, 3)
         point, force = contact_in_world(strongest, rot, self.world.data.xpos[self.link_id])
         self.pending.append((t + self.latency, force, point))   # on the arm, inward normal
+
+    def _inertial_depths(self, t: float) -> Optional[np.ndarray]:
+        if self.inertia is None:
+            return None
+        self._arm.set_state(self.world.joint_positions(), self.world.joint_velocities())
+        return self.inertia.update(LinkMotion(t, *self._arm.body_velocity(self.link_id)))
 
     def due(self, t: float) -> List[Delivery]:
         out = []
@@ -281,6 +297,12 @@ def _pristine_sensing(seed: int):
     camera_values = dict(_shipped_values(CAMERA_FILE, 'taclink_camera'), seed=int(seed))
     renderer = TacLinkRenderer(cameras=cameras, config=render_config(camera_values))
     return renderer, build_estimator(settings, config_dir, cameras=cameras)
+
+
+@functools.lru_cache(maxsize=1)
+def _pristine_skin_inertia() -> SkinInertia:
+    """The TacLink skin's inertia model of the full MJCF (its modes, once per process)."""
+    return SkinInertia.from_mujoco(mujoco.MjModel.from_xml_path(str(model_path('ur5e_taclink'))))
 
 
 def batch_world(cfg: TrialConfig) -> ArmWorld:

@@ -59,6 +59,7 @@ from tactile_arm.ros.raw_inputs import (
     CdrError, JointStateReader, nanoseconds, RawJointStates, seconds)
 from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.skin.node_config import split_names
+from tactile_arm.taclink.skin_inertia import LinkMotion, SkinInertia
 
 REGION_FIELDS = ('x', 'y', 'z', 'intensity_sum', 'normal_force', 'label', 'patch')
 HISTORY = 200          # joint states and torques kept (0.2 s at 1 kHz)
@@ -352,6 +353,10 @@ class TacLinkPath:
         self.frames = LatestFramePairs(policy=node.params['taclink_frames'])
         body = node.params['taclink_link_body']
         self.body_id = node.arm.model.body(body).id
+        # the skin's own inertia (the MJCF's skin), taken off the depths read
+        self.inertia = (SkinInertia.from_mujoco(node.arm.model, body)
+                        if self.settings.skin_inertia else None)
+        self.inertial_depth = 0.0
         self.costs: List[float] = []
         self.updates = 0
         self.faults = diag.Counts()
@@ -406,7 +411,7 @@ class TacLinkPath:
         sec, nanosec = divmod(stamp_ns, 1_000_000_000)
         stamp = Time(sec=sec, nanosec=nanosec)
         t = sec + nanosec * 1e-9
-        state = self.node.joint_positions_near(t)
+        state = self.node.joint_state_near(t)
         if state is None:
             self.node.reject('joint_states_missing', 'no valid joint state yet: no estimate')
             return
@@ -415,15 +420,25 @@ class TacLinkPath:
                              f'stale for the images of t={t:.3f} s: no estimate')
             return
         start = time.perf_counter()
-        estimate = self.estimator.estimate((image0, image1))
+        arm = self.node.arm
+        inertial = None
+        if self.inertia is not None and state[2] is not None:
+            arm.set_state(state[1], state[2])       # the link's pose and velocity
+            inertial = self.inertia.update(LinkMotion(state[0],
+                                                      *arm.body_velocity(self.body_id)))
+        else:
+            if self.inertia is not None:            # the skin's inertia cannot be taken off
+                self.node.reject('joint_velocities_missing', 'joint state without velocities: '
+                                 'the skin\'s inertia is not taken off this estimate')
+            arm.set_positions(state[1])             # the link's pose needs the positions
+        estimate = self.estimator.estimate((image0, image1), inertial_depths=inertial)
         self.costs.append(time.perf_counter() - start)
         self.updates += 1
         if not estimate.ok:
             self._fault(estimate.faults[0].fault.name.lower() if estimate.faults else
                         'fault', estimate.reason)
             return
-        arm = self.node.arm
-        arm.set_positions(state[1])                 # the link's pose needs the positions
+        self.inertial_depth = max(self.inertial_depth, estimate.inertial_depth)
         rot = arm.data.xmat[self.body_id].reshape(3, 3)
         pos = arm.data.xpos[self.body_id]
         rows = []
@@ -449,11 +464,14 @@ class TacLinkPath:
                   'frames_dropped_unpaired': self.frames.dropped_unpaired,
                   'pairs_dropped_stale': self.frames.stale,
                   'cost_ms_mean': float(cost.mean()), 'cost_ms_max': float(cost.max()),
+                  'skin_inertia': self.inertia is not None,
+                  'inertial_depth_mm_max': 1e3 * self.inertial_depth,   # since the last
                   'alpha_f_N_per_m': self.settings.alpha_f_N_per_m}
         values.update({f'fault_{k}': v for k, v in self.faults.items()})
         level = diag.ERROR if self.last_fault else diag.OK
         message = f'sensor fault: {self.last_fault}' if self.last_fault else 'ok'
         self.last_fault = ''
+        self.inertial_depth = 0.0
         return [diag.status('force_estimator: taclink', level, message, values)]
 
 
@@ -531,12 +549,14 @@ class ForceEstimator(Node):
         for msg in take_waiting(self.joint_state_sub, 4 * HISTORY):
             callback(msg)
 
-    def joint_positions_near(self, t: float) -> Optional[Tuple[float, np.ndarray]]:
-        """(stamp, q) of the valid joint state nearest ``t``, or None."""
+    def joint_state_near(self, t: float
+                         ) -> Optional[Tuple[float, np.ndarray, Optional[np.ndarray]]]:
+        """(stamp, q, qd) of the valid joint state nearest ``t`` (qd None if it has no
+        velocities), or None."""
         if self.raw_joint_states is None:
             state = self.inputs.nearest(self.inputs.states, t)
-            return None if state is None else (state[0], state[1])
-        return self.raw_joint_states.positions_near(t)     # refusals counted by reject
+            return None if state is None else (state[0], state[1], state[2])
+        return self.raw_joint_states.state_near(t)     # refusals counted by reject
 
     def saw_stamp(self, t: float) -> None:
         """Track the newest input stamp (the reference of staleness); a jump back of more

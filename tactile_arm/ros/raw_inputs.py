@@ -258,7 +258,8 @@ class RawJointStates:
                  on_refuse: Optional[Callable[[str, str], None]] = None) -> None:
         self.joints = tuple(joints)
         self._index = JointIndex(self.joints)
-        self._entries: Deque[list] = deque(maxlen=history)     # [t, buffer, q or False]
+        # [t, buffer, q or False (refused) or None (not read yet), qd or None]
+        self._entries: Deque[list] = deque(maxlen=history)
         self.refused: dict = {}
         self._on_refuse = on_refuse
 
@@ -270,7 +271,7 @@ class RawJointStates:
         t = seconds(*stamp(buffer))
         if self._entries and t <= self._entries[-1][0]:
             self._entries.clear()                   # time went back (sim reset): start over
-        self._entries.append([t, buffer, None])
+        self._entries.append([t, buffer, None, None])
         return t
 
     def _refuse(self, entry: list, key: str, reason: str) -> None:
@@ -297,6 +298,9 @@ class RawJointStates:
                 q = f.position[index].astype(float)
                 if np.all(np.isfinite(q)):
                     entry[2] = q
+                    qd = (f.velocity[index].astype(float)
+                          if len(f.velocity) == len(f.name) else None)
+                    entry[3] = qd if qd is not None and np.all(np.isfinite(qd)) else None
                 else:
                     self._refuse(entry, 'joint_states_non_finite',
                                  'joint states with NaN or Inf refused')
@@ -305,6 +309,13 @@ class RawJointStates:
     def positions_near(self, t: float) -> Optional[Tuple[float, np.ndarray]]:
         """(stamp, q) of the usable message nearest ``t`` (of two equally near, the later),
         or None if there is none."""
+        state = self.state_near(t)
+        return None if state is None else state[:2]
+
+    def state_near(self, t: float) -> Optional[Tuple[float, np.ndarray, Optional[np.ndarray]]]:
+        """(stamp, q, qd) as ``positions_near``; qd is None when that message has no
+        finite velocity for every name (a message without positions is refused, one without
+        velocities is not)."""
         entries = self._entries
         n = len(entries)
         hi = n
@@ -321,5 +332,5 @@ class RawJointStates:
             if entry[2] is not False:
                 q = self._positions(entry)
                 if q is not None:
-                    return entry[0], q
+                    return entry[0], q, entry[3]
         return None

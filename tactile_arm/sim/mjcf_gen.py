@@ -71,7 +71,17 @@ FIXTURE_OFFSET_RAD = 0.06     # joint-1 travel from the start pose to the first 
 # ring and axial neighbours. Calibrated once against Sec. IV-A (`tactile-arm calibrate taclink`,
 # docs/taclink.md): quasi-static presses of the 20 mm gauge pad at mid-barrel give alpha_f =
 # 54 N/m (paper: 54.3) and 1.4 N at 25 mm, by the bone (paper: about 1.5 N).
-NODE_MASS = 0.002             # kg
+# The skin is Ecoflex 00-30 (paper 001 Sec. II-A; Smooth-On: specific gravity 1.07), 3 mm thick
+# over the barrel (BarrelGeometry): 0.262 kg, its mass shared by the nodes (0.68 g each). The
+# nodes' inertia is what makes the skin move when the arm accelerates (issue 11: with 2 g nodes,
+# joint 1 at pi rad/s sank the skin 5.5 mm, a false contact).
+SKIN_DENSITY = 1070.0         # kg/m^3
+_SKIN = BarrelGeometry()
+NODE_MASS = SKIN_DENSITY * _SKIN.skin_thickness * _SKIN.surface_area() / _SKIN.n_nodes   # kg
+# MuJoCo's solref sets a contact's stiffness per unit of acceleration, so its force stiffness
+# scales with the node's mass over timeconst^2: the 4 ms calibrated with 2 g nodes, scaled by
+# sqrt(mass), keeps the skin-pad contact as stiff (2.3 ms; at least two 1 ms steps)
+NODE_CONTACT_TIMECONST = 0.004 * math.sqrt(NODE_MASS / 0.002)   # s
 NODE_STIFFNESS = 2.6          # N/m, radial spring of each node to its rest position
 NODE_DAMPING = 0.06           # N s/m
 MEMBRANE_STIFFNESS = 7.0      # N/m, coupling spring between neighbouring nodes
@@ -294,8 +304,9 @@ def _ur5e_defaults() -> str:
     <default class="skin_node">
       <joint type="slide" stiffness="{NODE_STIFFNESS}" damping="{NODE_DAMPING}" limited="true"
              armature="0" solreflimit="0.002 1"/>
-      <geom type="sphere" size="{NODE_RADIUS}" mass="{NODE_MASS}" contype="2" conaffinity="1"
-            condim="3" friction="0.6 0.005 0.0001" solref="0.004 1" rgba="0.95 0.95 0.95 1"/>
+      <geom type="sphere" size="{NODE_RADIUS}" mass="{NODE_MASS:.6g}" contype="2" conaffinity="1"
+            condim="3" friction="0.6 0.005 0.0001" solref="{NODE_CONTACT_TIMECONST:.6g} 1"
+            rgba="0.95 0.95 0.95 1"/>
     </default>
     <default class="bone">
       <!-- the inner rigid (acrylic) bone: the gauge meets it once the skin is pressed through;

@@ -19,7 +19,7 @@ there is no hysteresis. The state is per image stream: ``reset()`` clears it; a 
 leaves it as it was.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Optional, Protocol, Sequence, Tuple
 
@@ -82,6 +82,8 @@ class TacLinkEstimate:
     observed: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     markers_found: Tuple[int, ...] = ()
     faults: Tuple[FaultReport, ...] = ()
+    inertial_depth: float = 0.0     # m, the largest inward depth of the skin's own inertia
+    #                                 taken off the depths read (``skin_inertia``), 0: none
 
     @property
     def ok(self) -> bool:
@@ -282,8 +284,14 @@ class TacLinkEstimator:
         return tuple(blobs), tuple(faults)
 
     def estimate(self, images: Sequence[np.ndarray], encodings: Optional[Sequence[str]] = None,
-                 check_frozen: bool = True) -> TacLinkEstimate:
-        """Estimate from one frame of each camera (mono8 arrays)."""
+                 check_frozen: bool = True, inertial_depths: Optional[np.ndarray] = None
+                 ) -> TacLinkEstimate:
+        """Estimate from one frame of each camera (mono8 arrays).
+
+        ``inertial_depths`` (N,), m: the depths the arm's motion alone makes in the skin at
+        this frame (``skin_inertia.SkinInertia``); their inward part is taken off the depths
+        read before d_c and the contacts (an outward one adds nothing).
+        """
         blobs, faults = self.detect(images, encodings, check_frozen)
         found = tuple(len(b) for b in blobs)
         if faults:
@@ -293,7 +301,13 @@ class TacLinkEstimator:
                                    observed=np.zeros(n, dtype=bool), markers_found=found,
                                    faults=faults)
         depths, observed = self.depth_model.nodal_depths(blobs)
-        return self.from_depths(depths, observed, found, hysteresis=True)
+        if inertial_depths is None:
+            return self.from_depths(depths, observed, found, hysteresis=True)
+        inertial = np.maximum(np.asarray(inertial_depths, dtype=float), 0.0)
+        if inertial.shape != depths.shape:
+            raise ValueError(f'need {depths.size} inertial depths, got {inertial.size}')
+        estimate = self.from_depths(depths - inertial, observed, found, hysteresis=True)
+        return replace(estimate, inertial_depth=float(inertial.max()))
 
     def from_depths(self, depths: np.ndarray, observed: Optional[np.ndarray] = None,
                     markers_found: Tuple[int, ...] = (), hysteresis: bool = False

@@ -12,7 +12,7 @@ The file (plain YAML, no ``ros__parameters``; paper 001, Eqs. 2, 5, 6)::
     alpha_f_N_per_m: 54.9            # f_c = alpha_f d_c (Eq. 5), fitted by the calibration
     contact_on_threshold_m: 0.005    # loading: a contact from this depth d_c (Sec. IV-A)
     contact_off_threshold_m: 0.002   # unloading: held until d_c falls below (hysteresis)
-    contact_force_threshold_N: 0.27  # eps_c of Eq. 6 it implies: alpha_f * on threshold
+    contact_force_threshold_N: 0.265  # eps_c of Eq. 6 it implies: alpha_f * on threshold
     node_threshold_m: 0.002          # nodes deeper than this form contact regions
     peak_prominence_m: 0.003         # dip that separates two contacts
     location_fraction: 0.3           # nodes above this share of d_c locate a contact
@@ -57,6 +57,7 @@ class TacLinkSettings:
     depth_model: str = 'geometric'
     learned_model_file: str = 'taclink_depth_mlp.npz'
     camera_calibrations: Tuple[str, str] = ('taclink_cam0.yaml', 'taclink_cam1.yaml')
+    skin_inertia: bool = True      # take the skin's own inertia (``skin_inertia``) off the depths
     calibration: Dict[str, Any] = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:
@@ -71,6 +72,8 @@ class TacLinkSettings:
                              f'{self.depth_model!r}')
         if len(self.camera_calibrations) != 2:
             raise ValueError('camera_calibrations needs two files (cam0, cam1)')
+        if not isinstance(self.skin_inertia, bool):
+            raise ValueError(f'skin_inertia must be true or false, got {self.skin_inertia!r}')
         object.__setattr__(self, 'camera_calibrations', tuple(self.camera_calibrations))
         # the contact stage checks the rest (prominence, location fraction)
         self.contact_config()

@@ -42,6 +42,16 @@ class BarrelGeometry:
         u = 2.0 * np.asarray(z, dtype=float) / self.length - 1.0
         return self.radius_mid - (self.radius_mid - self.radius_end) * u * u
 
+    def surface_area(self, samples: int = 2001) -> float:
+        """Outer area of the barrel skin (m^2): the surface of revolution of ``radius_at``,
+        integral of 2 pi r(z) sqrt(1 + r'(z)^2) dz over the length (trapezoidal rule)."""
+        z = np.linspace(0.0, self.length, samples)
+        r = self.radius_at(z)
+        slope = 4.0 * (self.radius_mid - self.radius_end) * (2.0 * z / self.length - 1.0) \
+            / self.length                                    # -dr/dz of the parabolic profile
+        f = 2.0 * np.pi * r * np.sqrt(1.0 + slope * slope)
+        return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(z)))
+
     def ring_z(self) -> np.ndarray:
         """Axial positions of the rings, evenly spaced, clear of the rigid end mounts."""
         return self.length * (np.arange(self.n_rings) + 0.5) / self.n_rings

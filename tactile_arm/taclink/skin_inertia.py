@@ -1,0 +1,172 @@
+"""The skin's own inertia: the nodal depths the arm's motion alone makes (issue 11, item 11).
+
+The TacLink's skin nodes lag the bone when the link accelerates and sink towards the base axis
+when it turns: joint 1 starting or stopping at the UR5e's 40 rad/s^2, 0.5 m from the axis,
+sinks the skin by up to 4.7 mm with no contact at all, against the 5 mm onset of a contact.
+Read as an indentation, that is a false contact. As the tool's load on a wrist force/torque
+sensor is compensated from the arm's motion, the estimator here predicts these depths from the
+joint states and takes them off the depths it reads from the images (never adding depth).
+
+The skin model is the MJCF's (the single source of truth): node i is a slide joint along its
+inward normal u_i with mass m_i, spring and damper, and the membrane tendons couple
+neighbours, so the skin is linear: M x'' + C x' + K x = f(t). In the link's frame node i
+feels f_i = m_i u_i . (g_c - a_i), a_i = a_o + alpha x r_i + omega x (omega x r_i) the
+acceleration of its rest point r_i, g_c gravity unless the model compensates it (gravcomp).
+The modes of (K, M) are integrated exactly over each frame interval, with the interval's mean
+acceleration: the difference of the link's velocities (from the joint states' positions and
+velocities) over the interval's length, so nothing is differentiated twice.
+
+Nothing here imports rclpy.
+"""
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class LinkMotion:
+    """The link frame at one instant, in the world: rotation link -> world, velocity of its
+    origin (m/s) and angular velocity (rad/s)."""
+
+    t: float
+    rotation: np.ndarray
+    velocity: np.ndarray
+    angular_velocity: np.ndarray
+
+
+class SkinInertia:
+    """Predicted inward nodal depths from the link's motion alone (no contact).
+
+    ``update(motion)`` advances the skin from the previous motion to this one and returns
+    the predicted depth of every node (m, inward positive). The first motion, a stamp at or
+    before the previous one, or a gap above ``max_gap_s`` restarts it at rest.
+    """
+
+    def __init__(self, masses: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
+                 rest: np.ndarray, inward: np.ndarray, gravity: Optional[np.ndarray] = None,
+                 max_gap_s: float = 0.1) -> None:
+        m = np.asarray(masses, dtype=float)
+        n = m.size
+        k = np.asarray(stiffness, dtype=float)
+        c = np.asarray(damping, dtype=float)
+        if k.shape != (n, n) or c.shape != (n, n) or np.any(m <= 0.0):
+            raise ValueError('need positive masses (N,) and stiffness, damping (N, N)')
+        self.n = n
+        self.masses = m
+        self.rest = np.asarray(rest, dtype=float).reshape(n, 3)
+        self.inward = np.asarray(inward, dtype=float).reshape(n, 3)
+        self.gravity = None if gravity is None else np.asarray(gravity, dtype=float).reshape(3)
+        self.max_gap_s = float(max_gap_s)
+        # mass-normalised modes: K~ = M^-1/2 K M^-1/2 = Phi diag(w2) Phi^T
+        s = 1.0 / np.sqrt(m)
+        w2, phi = np.linalg.eigh(s[:, None] * k * s[None, :])
+        if np.any(w2 <= 0.0):
+            raise ValueError('the skin stiffness is not positive definite')
+        self._to_modes = phi.T * s[None, :]           # q = Phi^T M^1/2 x; f -> Phi^T M^-1/2 f
+        self._to_nodes = s[:, None] * phi             # x = M^-1/2 Phi q
+        self._w2 = w2
+        # modal damping (exact for a damping proportional to M and K, as the MJCF's)
+        sigma = 0.5 * np.sum(phi * ((s[:, None] * c * s[None, :]) @ phi), axis=0)
+        root = np.sqrt((sigma * sigma - w2).astype(complex))
+        root = np.where(np.abs(root) < 1e-9, 1e-9, root)       # critical damping: split
+        self._l1, self._l2 = -sigma + root, -sigma - root
+        # (r_i x u_i) for the angular acceleration term: u_i . (alpha x r_i) = alpha . (r_i x u_i)
+        self._r_cross_u = np.cross(self.rest, self.inward)
+        self.reset()
+
+    @classmethod
+    def from_mujoco(cls, model, link_body: str = 'taclink', node_prefix: str = 'node',
+                    max_gap_s: float = 0.1) -> 'SkinInertia':
+        """The skin of an MJCF: the slide joints ``<node_prefix><i>`` of the bodies under
+        ``link_body`` (i = 0, 1, ... while they exist), their springs, dampers and masses,
+        and the fixed tendons between them (stiffness, damping, coefficients)."""
+        import mujoco
+        link = model.body(link_body).id
+        joints = []
+        while True:
+            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f'{node_prefix}{len(joints)}')
+            if jid < 0:
+                break
+            if int(model.jnt_type[jid]) != int(mujoco.mjtJoint.mjJNT_SLIDE) \
+                    or int(model.body_parentid[model.jnt_bodyid[jid]]) != link:
+                raise ValueError(f'joint {node_prefix}{len(joints)} is not a slide joint of a '
+                                 f'body under {link_body!r}')
+            joints.append(jid)
+        if not joints:
+            raise ValueError(f'the model has no skin node joints {node_prefix}0, ...')
+        bodies = model.jnt_bodyid[joints]
+        dofs = model.jnt_dofadr[joints]
+        n = len(joints)
+        column = {int(d): i for i, d in enumerate(dofs)}
+        stiffness = np.diag(model.jnt_stiffness[joints].astype(float))
+        damping = np.diag(model.dof_damping[dofs].astype(float))
+        for t in range(model.ntendon):
+            adr, num = model.tendon_adr[t], model.tendon_num[t]
+            coef = np.zeros(n)
+            for w in range(adr, adr + num):
+                dof = model.jnt_dofadr[model.wrap_objid[w]]
+                if int(model.wrap_type[w]) != int(mujoco.mjtWrap.mjWRAP_JOINT) \
+                        or int(dof) not in column:
+                    coef = None
+                    break
+                coef[column[int(dof)]] = model.wrap_prm[w]
+            if coef is None:
+                continue
+            used = np.flatnonzero(coef)
+            block = np.ix_(used, used)
+            stiffness[block] += model.tendon_stiffness[t] * np.outer(coef[used], coef[used])
+            damping[block] += model.tendon_damping[t] * np.outer(coef[used], coef[used])
+        # node bodies carry no rotation of their own: their frames are the link's
+        rest = model.body_pos[bodies].astype(float)
+        inward = model.jnt_axis[joints].astype(float)
+        compensated = np.all(model.body_gravcomp[bodies] >= 1.0)
+        gravity = None if compensated else model.opt.gravity.astype(float)
+        return cls(model.body_mass[bodies], stiffness, damping, rest, inward, gravity,
+                   max_gap_s)
+
+    def reset(self) -> None:
+        self._q = np.zeros(self.n)
+        self._v = np.zeros(self.n)
+        self._last: Optional[LinkMotion] = None
+        self.depths = np.zeros(self.n)
+
+    def nodal_forces(self, rotation: np.ndarray, acceleration: np.ndarray,
+                     angular_acceleration: np.ndarray, angular_velocity: np.ndarray
+                     ) -> np.ndarray:
+        """f_i = m_i u_i . (g_c - a_i) (N) for the link frame's motion given in the world."""
+        rt = np.asarray(rotation, dtype=float).reshape(3, 3).T
+        a_o, alpha, omega = rt @ acceleration, rt @ angular_acceleration, rt @ angular_velocity
+        r, u = self.rest, self.inward
+        # u . (omega x (omega x r)) = (omega . r)(omega . u) - |omega|^2 (r . u)
+        centripetal = (r @ omega) * (u @ omega) - (omega @ omega) * np.einsum('ij,ij->i', r, u)
+        accel = u @ a_o + self._r_cross_u @ alpha + centripetal
+        if self.gravity is not None:
+            accel = accel - u @ (rt @ self.gravity)
+        return -self.masses * accel
+
+    def update(self, motion: LinkMotion) -> np.ndarray:
+        last = self._last
+        self._last = motion
+        h = None if last is None else motion.t - last.t
+        if h is None or h <= 0.0 or h > self.max_gap_s:
+            self._q[:] = 0.0
+            self._v[:] = 0.0
+            self.depths = np.zeros(self.n)
+            return self.depths
+        forces = self.nodal_forces(
+            motion.rotation, (motion.velocity - last.velocity) / h,
+            (motion.angular_velocity - last.angular_velocity) / h,
+            0.5 * (motion.angular_velocity + last.angular_velocity))
+        # each mode q'' + 2 sigma q' + w2 q = p over h, p held (the interval's mean forcing)
+        target = (self._to_modes @ forces) / self._w2
+        l1, l2 = self._l1, self._l2
+        e = self._q - target
+        a = (self._v - l2 * e) / (l1 - l2)
+        b = e - a
+        e1, e2 = np.exp(l1 * h), np.exp(l2 * h)
+        self._q = target + np.real(a * e1 + b * e2)
+        self._v = np.real(a * l1 * e1 + b * l2 * e2)
+        self.depths = self._to_nodes @ self._q
+        return self.depths
