@@ -176,9 +176,20 @@ class CollisionController:
         self.watchdog.reset()
         self._reset_inputs()
 
-    def clear(self) -> None:
-        """Release a latched reaction (the operator acknowledges)."""
+    def clear(self) -> Optional[str]:
+        """Release a latched reaction (the operator acknowledges), or the reason it is
+        refused: the contact is still there (f_c >= eps_c, or the tau-observer's threshold),
+        so the reaction would only engage again, or the operator would push back in."""
+        if self._t is not None:
+            contact = self._contact_input()
+            eps_c = self.config.admittance.eps_c
+            if contact.is_detected(eps_c):
+                if contact.detected is not None:
+                    return 'the contact is still there (the tau-observer detects it)'
+                return (f'the contact is still there: f_c = {contact.contact_force:.3g} N >= '
+                        f'eps_c = {eps_c:.3g} N')
         self.strategy.clear()
+        return None
 
     # -- inputs ------------------------------------------------------------------------------
 

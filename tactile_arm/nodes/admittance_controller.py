@@ -22,7 +22,9 @@ frame's or taxel frame's), reported on ``/diagnostics`` (p50, p99, max).
 Outputs for the experiments: ``~/mode`` (std_msgs/String, latched, on change: pass_through,
 reactive, stopped, refused, fail_safe, hold) and ``~/commanded_velocity`` (sensor_msgs/
 JointState stamped with the joint state it answers: velocity = qd_d, effort = tau_c).
-Service ``~/clear`` (std_srvs/Trigger) releases a latched reaction.
+Service ``~/clear`` (std_srvs/Trigger) releases a latched reaction; it is refused (success
+false, with the reason) while the contact is still there: f_c >= eps_c (or the tau-observer's
+threshold).
 """
 
 from collections import deque
@@ -314,7 +316,12 @@ class AdmittanceController(Node):
 
     def clear_callback(self, request, response):
         was = self.controller.strategy.engaged
-        self.controller.clear()
+        refused = self.controller.clear()
+        if refused is not None:
+            response.success = False
+            response.message = f'resume refused: {refused}'
+            self.get_logger().warn(response.message)
+            return response
         response.success = True
         response.message = ('reaction released: the operator command passes again' if was
                             else 'no reaction to release')

@@ -10,6 +10,13 @@ Publishes ``/teleop/joint_velocity`` (std_msgs/Float64MultiArray) at ``rate_hz``
 clock (sim time with ``use_sim_time``: nothing is sent before the first ``/clock``). Shows the
 operator the contact force vector of ``/contact/wrench`` and the controller's mode in a status
 line (``status_rate_hz``, on a terminal; at most once a second in the log otherwise).
+
+Resuming (issue 15): while a latched reaction (``/admittance_controller/mode`` reactive or
+stopped) or a protective stop (``/arm_driver/protective_stop``) holds the arm, the status line
+says which and the key that resumes. ``r`` calls ``/admittance_controller/clear`` (refused by
+the controller while the contact is still there, and the refusal is shown); ``p`` asks, and
+``y`` calls ``/arm_driver/reset_protective_stop``. In any mode a std_msgs/Empty on
+``/teleop/resume`` (a master arm's or a gamepad's button) calls ``~/clear`` the same way.
 """
 
 import atexit
@@ -28,12 +35,13 @@ from sensor_msgs.msg import JointState
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
-from std_msgs.msg import Float64MultiArray, String
+from std_msgs.msg import Bool, Empty, Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from tactile_arm.control.node_config import (
     check_teleop_params, status_period, TELEOP_PARAMS, teleop_profile)
-from tactile_arm.control.teleop_keys import decode_keys, KEY_HELP, KeyJog, status_line
+from tactile_arm.control.teleop_keys import (
+    decode_keys, hold_notice, KEY_HELP, KeyJog, RESET_QUESTION, status_line)
 from tactile_arm.ros import diagnostics as diag
 from tactile_arm.ros.conversions import to_time
 from tactile_arm.ros.node_main import run_node
@@ -116,6 +124,17 @@ class Teleop(Node):
                                             'first_state'))
         self.mode_sub = self.create_subscription(
             String, '/admittance_controller/mode', self.controller_mode_callback, LATCHED)
+        # resuming after a hold: the controller's ~/clear, the driver's protective-stop reset
+        self._protective_stop = False
+        self._notice = ''               # the last answer or question, shown with the status
+        self.resumes = diag.Counts()
+        self.stop_sub = self.create_subscription(
+            Bool, '/arm_driver/protective_stop', self.protective_stop_callback, LATCHED)
+        self.clear_client = self.create_client(Trigger, '/admittance_controller/clear')
+        self.reset_client = self.create_client(Trigger, '/arm_driver/reset_protective_stop')
+        self.resume_sub = self.create_subscription(Empty, '/teleop/resume',
+                                                   lambda _msg: self.resume('/teleop/resume'),
+                                                   10)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS)
         self.restart_srv = self.create_service(Trigger, '~/restart', self.restart_callback)
         self.diag_timer = self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
@@ -165,6 +184,46 @@ class Teleop(Node):
     def controller_mode_callback(self, msg: String) -> None:
         self._controller_mode = msg.data
 
+    def protective_stop_callback(self, msg: Bool) -> None:
+        self._protective_stop = bool(msg.data)
+
+    # --- resuming ----------------------------------------------------------------------------
+    def resume(self, source: str) -> None:
+        """Ask the controller to release a latched reaction (its ~/clear)."""
+        self._call(self.clear_client, 'resume', source)
+
+    def reset_protective_stop(self, source: str) -> None:
+        self._call(self.reset_client, 'reset', source)
+
+    def _call(self, client, what: str, source: str) -> None:
+        if not client.service_is_ready():
+            self.resumes[f'{what}_unavailable'] += 1
+            self._tell(f'{what}: no {client.srv_name} service (is the node running?)', warn=True)
+            return
+        self.resumes[f'{what}_asked'] += 1
+        self._tell(f'{what} asked ({source})...')
+        client.call_async(Trigger.Request()).add_done_callback(
+            lambda future: self._answered(what, future))
+
+    def _answered(self, what: str, future) -> None:
+        try:
+            result = future.result()
+        except Exception as exc:       # noqa: BLE001 (a failed call is shown, not raised)
+            result = None
+            message = f'{what} failed: {exc}'
+        if result is not None:
+            message = result.message
+            self.resumes[f'{what}_{"done" if result.success else "refused"}'] += 1
+        self._tell(message, warn=result is None or not result.success)
+
+    def _tell(self, message: str, warn: bool = False) -> None:
+        self._notice = message
+        if warn:        # one call site per severity: rclpy refuses to change it at one site
+            self.get_logger().warning(message)
+        else:
+            self.get_logger().info(message)
+        self.show_status()
+
     def restart_callback(self, request, response):
         self._t0 = None
         self._ended = False
@@ -183,6 +242,16 @@ class Teleop(Node):
                 self.get_logger().info('quit: zero command sent')
                 self.context.try_shutdown()
                 return
+            if action == 'resume':
+                self.resume('key r')
+            elif action == 'reset_ask':
+                self._tell(RESET_QUESTION)
+            elif action == 'reset_confirmed':
+                self.reset_protective_stop('key p, y')
+            elif action == 'reset_cancelled':
+                self._tell('protective stop reset cancelled')
+            elif action is not None:
+                self._notice = ''
             if action is not None:
                 self._qd_c = self.keys.velocity
                 self.show_status()
@@ -220,7 +289,9 @@ class Teleop(Node):
                                          '/joint_states)' if self.arm_poll is not None else
                                          'no command sent yet (waiting for the clock: /clock?)')
         values = {'mode': self.params['mode'], 'commands': self._commands, 'sim_time_s': self._t,
-                  'qd_c': ' '.join(f'{v:+.3f}' for v in self._qd_c)}
+                  'qd_c': ' '.join(f'{v:+.3f}' for v in self._qd_c),
+                  'held_by': hold_notice(self._controller_mode, self._protective_stop) or 'none'}
+        values.update(self.resumes)
         if not self.interactive:
             values['profile'] = self.profile.name or self.params['profile_file']
             values['elapsed_s'] = self._t - self._t0 if self._t0 is not None else 0.0
@@ -232,7 +303,10 @@ class Teleop(Node):
         self.read_contact_wrench()
         label = (f'jog j{self.keys.joint + 1} at {self.keys.speed:.2f} rad/s'
                  if self.keys is not None else '')
-        line = status_line(self._t, self._qd_c, self._force, self._controller_mode, label)
+        notice = ' | '.join(n for n in (hold_notice(self._controller_mode,
+                                                    self._protective_stop), self._notice) if n)
+        line = status_line(self._t, self._qd_c, self._force, self._controller_mode, label,
+                           notice)
         if self.tty_out:
             sys.stdout.write('\r\033[K' + line)
             sys.stdout.flush()

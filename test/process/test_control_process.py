@@ -18,7 +18,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, WrenchStamped
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, Float64MultiArray, String
+from std_msgs.msg import Bool, Empty, Float64MultiArray, String
 
 from conftest import tactile_arm_cmd
 from ros_probe import GraphProbe
@@ -452,4 +452,110 @@ def test_forged_estimates_are_refused_and_a_reaction_is_held_to_the_safe_speed(p
     log = procs.log(controller)                 # throttled for each kind apart
     assert 'beyond what the sensing can report' in log and 'outside the arm' in log
     assert 'before the latest joint state' in log
+    assert driver.poll() is None and controller.poll() is None
+
+
+class _Terminal:
+    """The interactive teleop on a pseudo-terminal, as an operator runs it."""
+
+    def __init__(self, procs) -> None:
+        self.master, slave = pty.openpty()
+        self.proc = subprocess.Popen(_cmd('teleop', 'mode:=interactive', 'status_rate_hz:=10.0'),
+                                     stdin=slave, stdout=slave, stderr=slave, env=procs.env,
+                                     start_new_session=True)
+        os.close(slave)
+        procs.procs.append(self.proc)   # stopped at teardown like the others
+        self.output = bytearray()
+
+    def type(self, keys: bytes) -> None:
+        os.write(self.master, keys)
+
+    def text(self) -> str:
+        try:
+            while select.select([self.master], [], [], 0.0)[0]:
+                self.output.extend(os.read(self.master, 4096))
+        except OSError:
+            pass
+        return self.output.decode(errors='replace')
+
+    def close(self) -> None:
+        os.close(self.master)
+
+
+def test_the_operator_resumes_after_a_reaction_from_the_keys_refused_during_contact(procs):
+    """Issue 15 through a terminal: the stop strategy halts the arm in contact, and the resume
+    key is refused while the contact is there; the reactive strategy backs off, the resume
+    key releases the reaction, and the arm follows the operator's jog away again. The reset
+    of a protective stop asks first."""
+    # --- a control stop in contact: resuming is refused and the refusal is shown -------------
+    driver = _start(procs, 'arm_driver', 'mode:=realtime', 'publish_clock:=false')
+    controller = _start(procs, 'admittance_controller', 'strategy:=stop', 'eps_c:=0.15',
+                        ros_args=GROUND_TRUTH)
+    term = _Terminal(procs)
+    try:
+        with GraphProbe() as probe:
+            w = Watch(probe)
+            resume_pub = probe.publisher(Empty, '/teleop/resume')
+            assert probe.spin_until(lambda: w.mode == 'pass_through' and 'controller:' in
+                                    term.text(), UP), term.text() + procs.log(controller)
+            term.type(b'd')                                  # jog joint 1 into the gauge
+            assert probe.spin_until(lambda: w.mode == 'stopped', 30.0), term.text()
+            assert probe.spin_until(lambda: 'REACTION (stopped) holds the arm: r resumes'
+                                    in term.text(), 10.0), term.text()
+            # at rest, still pressing (the gauge's stream may match the probe late)
+            assert probe.spin_until(lambda: w.gauge > 0.15 and abs(w.qd1) < 0.01, 10.0), \
+                (w.gauge, w.gauge_peak, w.qd1, procs.log(controller)[-1500:])
+            term.type(b'r')
+            assert probe.spin_until(lambda: 'resume refused: the contact is still there'
+                                    in term.text(), 10.0), term.text()
+            assert w.mode == 'stopped'
+            # a master arm's or a gamepad's button: std_msgs/Empty on /teleop/resume
+            for _ in range(20):            # until the teleop's subscription has matched
+                resume_pub.publish(Empty())
+                if probe.spin_until(lambda: 'resume asked (/teleop/resume)' in term.text(),
+                                    0.5):
+                    break
+            assert probe.spin_until(lambda: term.text().count('resume refused') >= 2, 10.0), \
+                term.text()
+            # the protective-stop reset asks first: n cancels, y calls the driver
+            term.type(b'p')
+            assert probe.spin_until(lambda: 'reset the protective stop? y' in term.text(), 10.0)
+            term.type(b'n')
+            assert probe.spin_until(lambda: 'protective stop reset cancelled' in term.text(),
+                                    10.0), term.text()
+            term.type(b'py')
+            assert probe.spin_until(lambda: 'no protective stop' in term.text(), 10.0), \
+                term.text()
+    finally:
+        term.close()
+    for proc in (term.proc, controller, driver):
+        procs.stop(proc)
+    # --- a reaction that backed off: the resume key releases it, the jog works again --------
+    driver = _start(procs, 'arm_driver', 'mode:=realtime', 'publish_clock:=false')
+    controller = _start(procs, 'admittance_controller', 'strategy:=reactive',
+                        ros_args=GROUND_TRUTH)
+    term = _Terminal(procs)
+    try:
+        with GraphProbe() as probe:
+            w = Watch(probe)
+            assert probe.spin_until(lambda: w.mode == 'pass_through' and 'controller:' in
+                                    term.text(), UP), term.text() + procs.log(controller)
+            term.type(b'd')
+            assert probe.spin_until(lambda: w.mode == 'reactive', 30.0), term.text()
+            # the arm backs off; the reaction stays latched while the operator still jogs +
+            assert probe.spin_until(lambda: w.gauge_peak > 0.4 and w.gauge < 0.01
+                                    and abs(w.qd1) < 0.01, 30.0), (w.gauge, w.qd1)
+            assert 'REACTION (reactive) holds the arm: r resumes' in term.text()
+            q_held = w.q1
+            term.type(b'r')
+            assert probe.spin_until(lambda: w.mode == 'pass_through' and 'reaction released'
+                                    in term.text(), 10.0), term.text()
+            term.type(b'a')                                  # jog away: the arm follows
+            assert probe.spin_until(lambda: w.qd1 < -0.15 and w.q1 < q_held - 0.02, 10.0), \
+                (w.qd1, w.q1, q_held)
+            term.type(b'q')
+            assert probe.spin_until(lambda: term.proc.poll() is not None, 20.0)
+            assert term.proc.returncode == 0, term.text()
+    finally:
+        term.close()
     assert driver.poll() is None and controller.poll() is None

@@ -354,3 +354,25 @@ def test_the_reaction_moves_the_contact_point_at_most_at_the_safe_speed(soft_kin
     assert speeds[math.inf] > 0.25                     # the admittance alone goes faster
     assert speeds[0.25] == pytest.approx(0.25, rel=1e-6)
     assert speeds[0.05] == pytest.approx(0.05, rel=1e-6)
+
+
+def test_resuming_is_refused_while_the_contact_is_still_there(stiff_kinematics):
+    """~/clear (issue 15): a latched reaction is released only once f_c is below eps_c."""
+    ctl = _controller(stiff_kinematics)
+    _feed(ctl, 0.0)
+    kin = stiff_kinematics
+    kin.set_joint_positions(ZERO6)
+    point = kin.point_position([0.05, 0.0, 0.13])
+    push = -kin.contact_jacobian(ZERO6, point)[:, 0]
+    push /= np.linalg.norm(push)
+    ctl.joint_state(0.002, ZERO6, [0.2, 0, 0, 0, 0, 0], ZERO6)
+    ctl.contact_point(point)
+    ctl.contact_estimate(0.8 * push)
+    ctl.operator_command(TOWARD)
+    assert ctl.command().engaged
+    reason = ctl.clear()
+    assert reason is not None and 'f_c = 0.8 N >= eps_c = 0.4 N' in reason
+    assert ctl.strategy.engaged                       # still latched
+    ctl.joint_state(0.004, ZERO6, ZERO6, ZERO6)
+    ctl.contact_estimate(0.3 * push)                  # below eps_c: the contact has gone
+    assert ctl.clear() is None and not ctl.strategy.engaged

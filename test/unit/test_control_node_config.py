@@ -10,7 +10,7 @@ from tactile_arm.cli.launch import LaunchError, parse_launch
 from tactile_arm.control.node_config import (
     ADMITTANCE_CONTROLLER_PARAMS, check_controller_params, check_teleop_params,
     controller_config, resolve_profile, TELEOP_PARAMS)
-from tactile_arm.control.teleop_keys import decode_keys, KeyJog, status_line
+from tactile_arm.control.teleop_keys import decode_keys, hold_notice, KeyJog, status_line
 from tactile_arm.control.teleop_profiles import load_profile
 from tactile_arm.params import defaults
 
@@ -92,6 +92,27 @@ def test_keys_jog_stop_select_and_quit():
     assert jog.press('9') is None and jog.joint == 2   # no joint 9
     assert jog.press('x') is None
     assert jog.press('q') == 'quit' and jog.quit and not np.any(jog.velocity)
+
+
+def test_resume_and_reset_keys_stop_the_jog_and_the_reset_asks_first():
+    jog = KeyJog(n_joints=6)
+    jog.press('d')
+    assert jog.press('r') == 'resume' and jog.direction == 0     # the operator picks the way out
+    jog.press('d')
+    assert jog.press('p') == 'reset_ask' and jog.direction == 0
+    assert jog.press('d') == 'reset_cancelled' and jog.direction == 0   # consumed: no jog
+    assert jog.press('p') == 'reset_ask' and jog.press('y') == 'reset_confirmed'
+    assert jog.press('d') == 'plus'                              # the keys work again
+
+
+def test_the_status_line_says_what_holds_the_arm_and_which_key_resumes():
+    assert hold_notice('pass_through', False) == ''
+    assert 'r resumes' in hold_notice('reactive', False)
+    assert 'REACTION (stopped)' in hold_notice('stopped', False)
+    assert 'p resets' in hold_notice('reactive', True)          # the stop comes first
+    assert 'FAIL-SAFE' in hold_notice('fail_safe', False)
+    line = status_line(1.0, [0.0] * 6, [0.0] * 3, 'reactive', notice=hold_notice('reactive', False))
+    assert line.endswith('controller: reactive | REACTION (reactive) holds the arm: r resumes')
 
 
 def test_status_line_shows_the_contact_force_vector():
