@@ -58,7 +58,7 @@ from tactile_arm.params import defaults, validate_all
 from tactile_arm.resources import config_path, model_path
 from tactile_arm.sim.mjcf_gen import FIXTURE_OFFSET_RAD
 from tactile_arm.sim.world import GAUGE_SKIN_REGION, ArmWorld, WorldConfig
-from tactile_arm.taclink.skin_inertia import LinkMotion, SkinInertia
+from tactile_arm.taclink.skin_inertia import LinkMotion, rigid_link_model, SkinInertia
 
 # Active skin region of the batch model: the rings and azimuths around the gauge fixture
 # (docs/experiments.md: checked against the full skin).
@@ -220,7 +220,9 @@ class _TacLinkSensing:
         # only takes off depth that is not read)
         self.inertia = (copy.deepcopy(_pristine_skin_inertia())
                         if taclink_settings().skin_inertia else None)
-        self._arm = ArmModel(world.model, world.spec.joints) if self.inertia else None
+        self._arm = (ArmModel(_rigid_link_model(), world.spec.joints) if self.inertia
+                     else None)
+        self._rigid_link_id = self._arm.model.body('taclink').id if self._arm else -1
         self.latency = cfg.sensing_latency_s
         self.pending: Deque[Delivery] = deque()
         # a static skin: no node moved more than this since the last rendered frame
@@ -274,7 +276,7 @@ class _TacLinkSensing:
         if self.inertia is None:
             return None
         self._arm.set_state(self.world.joint_positions(), self.world.joint_velocities())
-        return self.inertia.update(LinkMotion(t, *self._arm.body_velocity(self.link_id)))
+        return self.inertia.update(LinkMotion(t, *self._arm.body_velocity(self._rigid_link_id)))
 
     def due(self, t: float) -> List[Delivery]:
         out = []
@@ -303,6 +305,12 @@ def _pristine_sensing(seed: int):
 def _pristine_skin_inertia() -> SkinInertia:
     """The TacLink skin's inertia model of the full MJCF (its modes, once per process)."""
     return SkinInertia.from_mujoco(mujoco.MjModel.from_xml_path(str(model_path('ur5e_taclink'))))
+
+
+@functools.lru_cache(maxsize=1)
+def _rigid_link_model() -> mujoco.MjModel:
+    """The UR5e and the TacLink's rigid frame, without the skin nodes (the link's motion)."""
+    return rigid_link_model(model_path('ur5e_taclink'))
 
 
 def batch_world(cfg: TrialConfig) -> ArmWorld:

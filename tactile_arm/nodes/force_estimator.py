@@ -57,9 +57,10 @@ from tactile_arm.ros.polled import PolledSubscription, take_waiting
 from tactile_arm.ros.qos import DIAGNOSTICS, PUBLISHED_STREAM, SENSOR
 from tactile_arm.ros.raw_inputs import (
     CdrError, JointStateReader, nanoseconds, RawJointStates, seconds)
+from tactile_arm.resources import model_path
 from tactile_arm.ros.realtime import apply_thread_priority, scheduling_status
 from tactile_arm.skin.node_config import split_names
-from tactile_arm.taclink.skin_inertia import LinkMotion, SkinInertia
+from tactile_arm.taclink.skin_inertia import LinkMotion, rigid_link_model, SkinInertia
 
 REGION_FIELDS = ('x', 'y', 'z', 'intensity_sum', 'normal_force', 'label', 'patch')
 HISTORY = 200          # joint states and torques kept (0.2 s at 1 kHz)
@@ -356,6 +357,10 @@ class TacLinkPath:
         # the skin's own inertia (the MJCF's skin), taken off the depths read
         self.inertia = (SkinInertia.from_mujoco(node.arm.model, body)
                         if self.settings.skin_inertia else None)
+        # the link's motion from the arm without the skin's nodes (a few us a joint state)
+        self.rigid = (ArmModel(rigid_link_model(model_path(node.params['model']), body),
+                               node.arm.joints) if self.inertia is not None else None)
+        self.rigid_body_id = self.rigid.model.body(body).id if self.rigid is not None else -1
         self.inertial_depth = 0.0
         self.costs: List[float] = []
         self.updates = 0
@@ -420,12 +425,12 @@ class TacLinkPath:
                              f'stale for the images of t={t:.3f} s: no estimate')
             return
         start = time.perf_counter()
-        arm = self.node.arm
+        arm, body_id = self.node.arm, self.body_id
         inertial = None
         if self.inertia is not None and state[2] is not None:
+            arm, body_id = self.rigid, self.rigid_body_id
             arm.set_state(state[1], state[2])       # the link's pose and velocity
-            inertial = self.inertia.update(LinkMotion(state[0],
-                                                      *arm.body_velocity(self.body_id)))
+            inertial = self.inertia.update(LinkMotion(state[0], *arm.body_velocity(body_id)))
         else:
             if self.inertia is not None:            # the skin's inertia cannot be taken off
                 self.node.reject('joint_velocities_missing', 'joint state without velocities: '
@@ -439,8 +444,8 @@ class TacLinkPath:
                         'fault', estimate.reason)
             return
         self.inertial_depth = max(self.inertial_depth, estimate.inertial_depth)
-        rot = arm.data.xmat[self.body_id].reshape(3, 3)
-        pos = arm.data.xpos[self.body_id]
+        rot = arm.data.xmat[body_id].reshape(3, 3)
+        pos = arm.data.xpos[body_id]
         rows = []
         for contact in estimate.contacts:
             point, force = contact_in_world(contact, rot, pos)

@@ -25,6 +25,26 @@ from typing import Optional
 import numpy as np
 
 
+def rigid_link_model(path, link_body: str = 'taclink', node_prefix: str = 'node'):
+    """The MJCF at ``path`` without the skin's node bodies under ``link_body`` (and the
+    tendons and keyframes that name them): the arm and the link's rigid frame, whose motion
+    (``ArmModel.set_state`` + ``body_velocity``) then costs a few microseconds a joint state
+    instead of the full skin's ~0.15 ms."""
+    import xml.etree.ElementTree as ET
+    import mujoco
+    root = ET.parse(str(path)).getroot()
+    for tag in ('tendon', 'keyframe'):
+        for element in root.findall(tag):
+            root.remove(element)
+    link = root.find(f".//body[@name='{link_body}']")
+    if link is None:
+        raise ValueError(f'{path}: no body {link_body!r}')
+    for body in link.findall('body'):
+        if body.get('name', '').startswith(node_prefix):
+            link.remove(body)
+    return mujoco.MjModel.from_xml_string(ET.tostring(root, encoding='unicode'))
+
+
 @dataclass(frozen=True)
 class LinkMotion:
     """The link frame at one instant, in the world: rotation link -> world, velocity of its
@@ -74,7 +94,29 @@ class SkinInertia:
         self._l1, self._l2 = -sigma + root, -sigma - root
         # (r_i x u_i) for the angular acceleration term: u_i . (alpha x r_i) = alpha . (r_i x u_i)
         self._r_cross_u = np.cross(self.rest, self.inward)
+        # u_i . a_i is linear in z = (a_o, alpha, omega_j omega_k): a basis (N, 12) of it, and
+        # the modes it reaches (a rigid link's load is smooth: a few harmonics around the
+        # barrel; the others get none, to rounding), so an update works on those alone
+        r, u = self.rest, self.inward
+        ru = np.einsum('ij,ij->i', r, u)
+        sym = [0.5 * (r[:, j] * u[:, k] + r[:, k] * u[:, j]) - (j == k) * ru
+               for j, k in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))]
+        basis = np.column_stack([u, self._r_cross_u] + sym)
+        inputs = self._to_modes @ (-m[:, None] * basis)              # modal forcing per z
+        reach = np.linalg.norm(inputs, axis=1)
+        kept = np.flatnonzero(reach > 1e-9 * reach.max())
+        self._kept = kept
+        self._inputs = inputs[kept]
+        self._kept_to_nodes = self._to_nodes[:, kept]
+        self._kept_w2 = w2[kept]
+        self._kept_l1, self._kept_l2 = self._l1[kept], self._l2[kept]
+        self._steps: dict = {}          # exp(l h) by the interval (rounded to 10 us)
         self.reset()
+
+    @property
+    def modes_used(self) -> int:
+        """The modes a rigid motion of the link reaches (of ``n``)."""
+        return int(self._kept.size)
 
     @classmethod
     def from_mujoco(cls, model, link_body: str = 'taclink', node_prefix: str = 'node',
@@ -127,8 +169,8 @@ class SkinInertia:
                    max_gap_s)
 
     def reset(self) -> None:
-        self._q = np.zeros(self.n)
-        self._v = np.zeros(self.n)
+        self._q = np.zeros(self._kept.size)
+        self._v = np.zeros(self._kept.size)
         self._last: Optional[LinkMotion] = None
         self.depths = np.zeros(self.n)
 
@@ -155,18 +197,36 @@ class SkinInertia:
             self._v[:] = 0.0
             self.depths = np.zeros(self.n)
             return self.depths
-        forces = self.nodal_forces(
-            motion.rotation, (motion.velocity - last.velocity) / h,
-            (motion.angular_velocity - last.angular_velocity) / h,
-            0.5 * (motion.angular_velocity + last.angular_velocity))
+        rt = np.asarray(motion.rotation, dtype=float).reshape(3, 3).T
+        a_o = rt @ ((motion.velocity - last.velocity) / h)
+        if self.gravity is not None:
+            a_o = a_o - rt @ self.gravity
+        alpha = rt @ ((motion.angular_velocity - last.angular_velocity) / h)
+        w = rt @ (0.5 * (motion.angular_velocity + last.angular_velocity))
+        z = np.array([*a_o, *alpha, w[0] * w[0], w[1] * w[1], w[2] * w[2],
+                      2.0 * w[0] * w[1], 2.0 * w[0] * w[2], 2.0 * w[1] * w[2]])
         # each mode q'' + 2 sigma q' + w2 q = p over h, p held (the interval's mean forcing)
-        target = (self._to_modes @ forces) / self._w2
-        l1, l2 = self._l1, self._l2
+        target = (self._inputs @ z) / self._kept_w2
+        key = round(h * 1e5)
+        step = self._steps.get(key)
+        if step is None:
+            if len(self._steps) > 64:
+                self._steps.clear()
+            step = self._steps[key] = self._transition(key * 1e-5)
+        p11, p12, p21, p22 = step
         e = self._q - target
-        a = (self._v - l2 * e) / (l1 - l2)
-        b = e - a
-        e1, e2 = np.exp(l1 * h), np.exp(l2 * h)
-        self._q = target + np.real(a * e1 + b * e2)
-        self._v = np.real(a * l1 * e1 + b * l2 * e2)
-        self.depths = self._to_nodes @ self._q
+        self._q = target + p11 * e + p12 * self._v
+        self._v = p21 * e + p22 * self._v
+        self.depths = self._kept_to_nodes @ self._q
         return self.depths
+
+    def _transition(self, h: float):
+        """Each mode's exact state transition over ``h`` (real, 2 x 2 per mode): with
+        e = q - q_target, (e, q')(h) = [[p11, p12], [p21, p22]] (e, q')(0), from
+        e(t) = A exp(l1 t) + B exp(l2 t)."""
+        l1, l2 = self._kept_l1, self._kept_l2
+        e1, e2 = np.exp(l1 * h), np.exp(l2 * h)
+        d = l1 - l2
+        return (np.real(e2 - l2 * (e1 - e2) / d), np.real((e1 - e2) / d),
+                np.real(l2 * e2 - l2 * (l1 * e1 - l2 * e2) / d),
+                np.real((l1 * e1 - l2 * e2) / d))

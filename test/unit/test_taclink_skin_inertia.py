@@ -18,7 +18,7 @@ from tactile_arm.taclink.deformation import Indentation, nodal_depths
 from tactile_arm.taclink.estimator import Status, TacLinkEstimator
 from tactile_arm.taclink.geometry import BarrelGeometry
 from tactile_arm.taclink.renderer import TacLinkRenderer
-from tactile_arm.taclink.skin_inertia import LinkMotion, SkinInertia
+from tactile_arm.taclink.skin_inertia import LinkMotion, rigid_link_model, SkinInertia
 
 G = BarrelGeometry()
 ONSET = 0.005          # m, the contact onset depth (Sec. IV-A)
@@ -45,6 +45,20 @@ def test_the_node_mass_is_the_ecoflex_skins_share():
     # 3 mm of Ecoflex 00-30 (1.07 g/cm^3) over the barrel, shared by 384 nodes
     assert 0.24 < mjcf_gen.NODE_MASS * G.n_nodes < 0.28
     assert G.surface_area() == pytest.approx(2 * math.pi * 0.0497 * G.length, rel=0.01)
+
+
+def test_the_rigid_link_model_moves_the_link_as_the_full_model_does():
+    full = ArmModel.from_name('ur5e_taclink', mjcf_gen.UR5E_JOINTS)
+    rigid = ArmModel(rigid_link_model(model_path('ur5e_taclink')), mjcf_gen.UR5E_JOINTS)
+    assert rigid.model.nv == 6 and full.model.nv == 6 + G.n_nodes
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        q, qd = rng.uniform(-2, 2, 6), rng.uniform(-3, 3, 6)
+        full.set_state(q, qd)
+        rigid.set_state(q, qd)
+        for a, b in zip(full.body_velocity(full.model.body('taclink').id),
+                        rigid.body_velocity(rigid.model.body('taclink').id)):
+            np.testing.assert_allclose(a, b, atol=1e-12)
 
 
 def test_a_link_at_rest_or_in_uniform_translation_predicts_nothing(skin):
