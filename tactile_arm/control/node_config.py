@@ -164,14 +164,18 @@ def check_controller_params(values: Mapping[str, Any]) -> Optional[str]:
 
 # --- teleop ------------------------------------------------------------------------------------
 
-TELEOP_MODES = ('scripted', 'interactive')
+TELEOP_MODES = ('scripted', 'interactive', 'master', 'joy')
+UR5E_ARM_JOINTS = ('shoulder_pan_joint,shoulder_lift_joint,elbow_joint,wrist_1_joint,'
+                   'wrist_2_joint,wrist_3_joint')
 EXPERIMENT_PROFILE = 'toward_fixture_0p2.yaml'
 PROFILE_DIR = 'teleop_profiles'
 
 TELEOP_PARAMS = (
     ParamSpec('mode', 'scripted',
               'scripted: a joint-velocity profile from profile_file; interactive: keys in the '
-              'terminal (needs a tty on stdin)', choices=TELEOP_MODES, read_only=True),
+              'terminal (needs a tty on stdin); master: follow /master/joint_states (a leader '
+              'arm); joy: a gamepad\'s /joy (sensor_msgs/Joy) through joy_config',
+              choices=TELEOP_MODES, read_only=True),
     ParamSpec('profile_file', '',
               'Scripted profile YAML: a path, or a name in config/teleop_profiles/ (e.g. '
               f'{EXPERIMENT_PROFILE}); empty: hold still; a change restarts the profile'),
@@ -186,8 +190,29 @@ TELEOP_PARAMS = (
               min_value=0.0, max_value=UR_MAX_VELOCITY),
     ParamSpec('jog_speed_step', 0.05, 'Interactive: speed change per [ or ] key (rad/s)',
               min_value=0.001, max_value=1.0),
-    ParamSpec('max_jog_speed', 1.0, 'Interactive: the highest jog speed (rad/s)',
+    ParamSpec('max_jog_speed', 1.0, 'The highest operator speed: the interactive jog, and '
+              'each joint of the master and joy commands (rad/s)',
               min_value=0.01, max_value=UR_MAX_VELOCITY),
+    ParamSpec('joints', UR5E_ARM_JOINTS,
+              'Master: the arm\'s joints in /joint_states, in command order (n_joints of them)',
+              read_only=True),
+    ParamSpec('master_joints', '',
+              'Master: the leader\'s joints in /master/joint_states, in command order; empty: '
+              'the same names as joints', read_only=True),
+    ParamSpec('master_scale', [1.0] * 6,
+              'Master: q_t = master_scale q_m + master_offset, joint by joint (n_joints values)',
+              min_value=-10.0, max_value=10.0, read_only=True),
+    ParamSpec('master_offset', [0.0] * 6, 'Master: offset of the mapping (rad, n_joints values)',
+              min_value=-6.3, max_value=6.3, read_only=True),
+    ParamSpec('master_gain', 10.0,
+              'Master: proportional gain on the tracking error q_t - q (1/s), with the '
+              'master\'s velocity as feed-forward', min_value=0.1, max_value=100.0),
+    ParamSpec('input_timeout_s', 0.1,
+              'Master, joy: an input silent for longer than this commands zero velocity (s)',
+              min_value=0.01, max_value=1.0, read_only=True),
+    ParamSpec('joy_config', 'teleop_joy.yaml',
+              'Joy: axes -> joint velocities, the deadman and resume buttons (a path, or a name '
+              'in the package config/)', read_only=True),
     ParamSpec('status_rate_hz', 5.0,
               'Rate of the operator status line (contact force) in the terminal; 0: off',
               min_value=0.0, max_value=50.0),
@@ -252,7 +277,38 @@ def check_teleop_params(values: Mapping[str, Any]) -> Optional[str]:
             teleop_profile(values)
         except (ValueError, FileNotFoundError, OSError) as exc:
             return f'profile_file: {exc}'
+    n = values['n_joints']
+    if values['mode'] == 'master':
+        for key in ('master_scale', 'master_offset'):
+            if len(values[key]) != n:
+                return f'{key} needs n_joints={n} values, got {len(values[key])}'
+        for key in ('joints', 'master_joints'):
+            names = [j for j in str(values[key]).split(',') if j.strip()]
+            if names and len(names) != n:
+                return f'{key} needs n_joints={n} names, got {len(names)}'
+        if not str(values['joints']).strip():
+            return 'joints: the arm\'s joints are needed to follow a master'
+    if values['mode'] == 'joy':
+        try:
+            joy_mapping(values)
+        except (ValueError, FileNotFoundError) as exc:
+            return f'joy_config: {exc}'
     return None
+
+
+def joy_mapping(values: Mapping[str, Any]):
+    """The gamepad mapping of ``joy_config`` (a path, or a name in the package config/),
+    checked against ``n_joints``; ValueError / FileNotFoundError with the reason."""
+    from tactile_arm.control.teleop_inputs import JoyMapping
+    name = str(values['joy_config'])
+    path = Path(name).expanduser()
+    if not path.is_absolute() and not path.is_file():
+        path = share_dir() / 'config' / name
+    if not path.is_file():
+        raise FileNotFoundError(f'no joy config {name!r} (looked at {path})')
+    mapping = JoyMapping.load(path)
+    mapping.check(values['n_joints'])
+    return mapping
 
 
 def status_period(rate_hz: float) -> float:

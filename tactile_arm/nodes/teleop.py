@@ -5,6 +5,15 @@ or a name in ``config/teleop_profiles/``; :mod:`tactile_arm.control.teleop_profi
 node's first tick; ``~/restart`` (std_srvs/Trigger) plays it again from the start.
 ``mode:=interactive`` reads keys from the terminal (raw tty via termios;
 :mod:`tactile_arm.control.teleop_keys` lists them) and refuses to start when stdin is not a tty.
+``mode:=master`` follows a leader arm's ``/master/joint_states`` (paper 000's master arm: q_t =
+master_scale q_m + master_offset, the master's velocity fed forward plus master_gain on the
+tracking error, bounded by max_jog_speed; the arm's positions from ``/joint_states``).
+``mode:=joy`` maps a gamepad's ``/joy`` (sensor_msgs/Joy) through ``joy_config``: axes to
+joint velocities while the deadman button is held, a resume button
+(:mod:`tactile_arm.control.teleop_inputs`). A master or pad silent for ``input_timeout_s``, or
+the deadman released, commands zero velocity; bad messages are refused; both are counted on
+/diagnostics. ``/teleop/force_feedback`` (geometry_msgs/WrenchStamped) relays the contact force
+vector of ``/contact/wrench`` as it comes, for a haptic master to render.
 
 Publishes ``/teleop/joint_velocity`` (std_msgs/Float64MultiArray) at ``rate_hz`` on the node's
 clock (sim time with ``use_sim_time``: nothing is sent before the first ``/clock``). Shows the
@@ -31,7 +40,7 @@ from typing import Any, Dict, Optional
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, Joy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -39,15 +48,17 @@ from std_msgs.msg import Bool, Empty, Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from tactile_arm.control.node_config import (
-    check_teleop_params, status_period, TELEOP_PARAMS, teleop_profile)
+    check_teleop_params, joy_mapping, status_period, TELEOP_PARAMS, teleop_profile)
+from tactile_arm.control.teleop_inputs import JoyInput, MasterFollower
 from tactile_arm.control.teleop_keys import (
     decode_keys, hold_notice, KEY_HELP, KeyJog, RESET_QUESTION, status_line)
 from tactile_arm.ros import diagnostics as diag
-from tactile_arm.ros.conversions import to_time
+from tactile_arm.ros.conversions import JointIndex, to_time
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import PolledSubscription
-from tactile_arm.ros.qos import COMMAND, DIAGNOSTICS, for_rate, LATCHED, SENSOR
+from tactile_arm.ros.qos import COMMAND, DIAGNOSTICS, for_rate, LATCHED, PUBLISHED_STREAM, SENSOR
+from tactile_arm.skin.node_config import split_names
 
 KEY_POLL_S = 0.02
 LOG_STATUS_PERIOD_S = 1.0
@@ -91,8 +102,31 @@ class Teleop(Node):
         self.terminal: Optional[RawTerminal] = None
         self.profile = None
         self.keys: Optional[KeyJog] = None
+        self.master: Optional[MasterFollower] = None
+        self.joy: Optional[JoyInput] = None
+        self.counts = diag.Counts()
+        self.reject = diag.Refusals(self.get_logger(), self.counts, diag.WARN_PERIOD_S)
+        self._zero_reason = ''
+        self._tracking_max = 0.0          # the largest |q_t - q| since the last diagnostics
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        if self.interactive:
+        if p['mode'] == 'master':
+            joints = split_names(p['joints'], 'joints')
+            master_joints = (split_names(p['master_joints'], 'master_joints')
+                             if p['master_joints'].strip() else joints)
+            self.master = MasterFollower(p['n_joints'], p['master_scale'], p['master_offset'],
+                                         p['master_gain'], p['max_jog_speed'],
+                                         p['input_timeout_s'])
+            self._master_index, self._arm_index = JointIndex(master_joints), JointIndex(joints)
+            self.master_sub = self.create_subscription(JointState, '/master/joint_states',
+                                                       self.master_callback, SENSOR)
+            self.arm_states = PolledSubscription(self, JointState, '/joint_states', SENSOR,
+                                                 'arm_states')
+        elif p['mode'] == 'joy':
+            from dataclasses import replace
+            self.joy = JoyInput(replace(joy_mapping(p), timeout_s=p['input_timeout_s']),
+                                p['n_joints'])
+            self.joy_sub = self.create_subscription(Joy, '/joy', self.joy_callback, SENSOR)
+        elif self.interactive:
             if not sys.stdin.isatty():
                 raise ValueError('mode interactive needs a terminal: stdin is not a tty (run '
                                  '`tactile-arm run teleop --ros-args -p mode:=interactive` in a '
@@ -103,6 +137,7 @@ class Teleop(Node):
             self.key_timer = self.create_timer(KEY_POLL_S, self.read_keys, clock=steady)
         else:
             self.profile = teleop_profile(p)
+        self.scripted = self.profile is not None
         self._t0: Optional[float] = None
         self._t = 0.0
         self._qd_c = np.zeros(p['n_joints'])
@@ -114,14 +149,17 @@ class Teleop(Node):
 
         self.command_pub = self.create_publisher(Float64MultiArray, '/teleop/joint_velocity',
                                                  for_rate(COMMAND, p['rate_hz']))
-        # the contact force for the status line, read when it is shown (not 100 times a s)
-        self.wrench_poll = PolledSubscription(self, WrenchStamped, '/contact/wrench', SENSOR,
-                                              'contact_wrench')
+        # the contact force vector: relayed to a haptic master as it comes (serialized, not
+        # decoded), decoded for the status line only when it is shown
+        self._wrench: Optional[bytes] = None
+        self.feedback_pub = self.create_publisher(WrenchStamped, '/teleop/force_feedback',
+                                                  PUBLISHED_STREAM)
+        self.wrench_sub = self.create_subscription(WrenchStamped, '/contact/wrench',
+                                                   self.wrench_callback, SENSOR, raw=True)
         # a scripted operator starts with the arm: at the first /joint_states (the driver may
         # hold the world at t = 0, as `launch --record` has it until the recorder listens)
-        self.arm_poll = (None if self.interactive else
-                         PolledSubscription(self, JointState, '/joint_states', SENSOR,
-                                            'first_state'))
+        self.arm_poll = (PolledSubscription(self, JointState, '/joint_states', SENSOR,
+                                            'first_state') if self.scripted else None)
         self.mode_sub = self.create_subscription(
             String, '/admittance_controller/mode', self.controller_mode_callback, LATCHED)
         # resuming after a hold: the controller's ~/clear, the driver's protective-stop reset
@@ -144,15 +182,25 @@ class Teleop(Node):
         if math.isfinite(status_period(p['status_rate_hz'])):
             self.status_timer = self.create_timer(status_period(p['status_rate_hz']),
                                                   self.show_status, clock=steady)
-        what = (f'interactive ({KEY_HELP})' if self.interactive else
-                f'scripted profile {self.profile.name or p["profile_file"]} '
-                f'({self.profile.duration:g} s)')
+        if self.interactive:
+            what = f'interactive ({KEY_HELP})'
+        elif self.master is not None:
+            what = (f'master: following /master/joint_states (gain {p["master_gain"]:g} 1/s, '
+                    f'at most {p["max_jog_speed"]:g} rad/s)')
+        elif self.joy is not None:
+            what = (f'joy: /joy through {p["joy_config"]} (deadman button '
+                    f'{self.joy.mapping.deadman_button})')
+        else:
+            what = (f'scripted profile {self.profile.name or p["profile_file"]} '
+                    f'({self.profile.duration:g} s)')
         self.get_logger().info(f'{what}, {p["rate_hz"]:g} Hz on /teleop/joint_velocity')
 
     # --- parameters --------------------------------------------------------------------------
     def parameters_changed(self, changed: Dict[str, Any]) -> None:
         p = self.params
-        if 'profile_file' in changed and not self.interactive:
+        if self.master is not None and 'master_gain' in changed:
+            self.master.gain = float(p['master_gain'])
+        if 'profile_file' in changed and self.scripted:
             self.profile = teleop_profile(p)
             self._t0 = None
             self._ended = False
@@ -174,12 +222,67 @@ class Teleop(Node):
                     clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     # --- inputs ------------------------------------------------------------------------------
+    def wrench_callback(self, buffer: bytes) -> None:
+        self._wrench = buffer
+        self.feedback_pub.publish(buffer)             # /teleop/force_feedback, as it came
+
     def read_contact_wrench(self) -> None:
-        """The newest /contact/wrench that arrived since the last look."""
-        waiting = self.wrench_poll.take()
-        if waiting:
-            f = deserialize_message(waiting[-1], WrenchStamped).wrench.force
-            self._force = np.array([f.x, f.y, f.z])
+        """The newest /contact/wrench, decoded for the status line."""
+        if self._wrench is not None:
+            try:
+                f = deserialize_message(self._wrench, WrenchStamped).wrench.force
+            except Exception:        # noqa: BLE001 (a malformed message is refused)
+                self.reject('contact_wrench_malformed', '/contact/wrench refused: malformed')
+            else:
+                self._force = np.array([f.x, f.y, f.z])
+            self._wrench = None
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def master_callback(self, msg: JointState) -> None:
+        index = self._master_index(msg.name)
+        if index is None:
+            self.reject('master_unknown_joints', '/master/joint_states refused: it lacks '
+                        f'some of {", ".join(self._master_index.joints)}')
+            return
+        if len(msg.position) != len(msg.name):
+            self.reject('master_malformed', '/master/joint_states refused: not one position '
+                        'per name')
+            return
+        velocity = (np.asarray(msg.velocity)[index] if len(msg.velocity) == len(msg.name)
+                    else None)
+        why = self.master.master(self._now(), np.asarray(msg.position)[index], velocity)
+        if why:
+            self.reject('master_refused', f'/master/joint_states refused: {why}')
+
+    def read_arm_state(self) -> None:
+        waiting = self.arm_states.take()
+        if not waiting:
+            return
+        msg = deserialize_message(waiting[-1], JointState)
+        index = self._arm_index(msg.name)
+        if index is None or len(msg.position) != len(msg.name):
+            self.reject('arm_state_refused', '/joint_states refused: it lacks some of '
+                        f'{", ".join(self._arm_index.joints)} or a position')
+            return
+        why = self.master.arm(self._now(), np.asarray(msg.position)[index])
+        if why:
+            self.reject('arm_state_refused', f'/joint_states refused: {why}')
+
+    def joy_callback(self, msg: Joy) -> None:
+        why = self.joy.joy(self._now(), msg.axes, msg.buttons)
+        if why:
+            self.reject('joy_refused', f'/joy refused: {why}')
+        elif self.joy.resume_pressed:
+            self.resume('joy button')
+
+    def _zero_because(self, why: str) -> None:
+        """Count each time the master or pad input starts commanding zero, and why."""
+        if why and why != self._zero_reason:
+            self.counts[f'zero: {why}'] += 1
+            self.get_logger().info(f'zero velocity: {why}')
+        self._zero_reason = why
 
     def controller_mode_callback(self, msg: String) -> None:
         self._controller_mode = msg.data
@@ -230,7 +333,7 @@ class Teleop(Node):
         if self.keys is not None:
             self.keys.direction = 0
         response.success = True
-        response.message = 'jog stopped' if self.interactive else 'profile restarts now'
+        response.message = 'profile restarts now' if self.scripted else 'jog stopped'
         self.get_logger().info(response.message)
         return response
 
@@ -262,6 +365,16 @@ class Teleop(Node):
         self._t = t
         if self.interactive:
             qd_c = self.keys.velocity
+        elif self.master is not None:
+            self.read_arm_state()
+            qd_c, why = self.master.command(self._now())
+            self._zero_because(why)
+            error = self.master.tracking_error()
+            if error is not None:
+                self._tracking_max = max(self._tracking_max, float(np.abs(error).max()))
+        elif self.joy is not None:
+            qd_c, why = self.joy.command(self._now())
+            self._zero_because(why)
         else:
             if self._t0 is None:
                 if self.arm_poll is not None:
@@ -281,9 +394,11 @@ class Teleop(Node):
         self._commands += 1
 
     def publish_diagnostics(self) -> None:
-        if self._commands:
-            level, message = diag.OK, ('interactive' if self.interactive
-                                       else f'playing {self.profile.name}')
+        if self._commands and self._zero_reason:
+            level, message = diag.WARN, f'zero velocity: {self._zero_reason}'
+        elif self._commands:
+            level, message = diag.OK, (f'playing {self.profile.name}' if self.scripted
+                                       else self.params['mode'])
         else:
             level, message = diag.WARN, ('no command sent yet: waiting for the arm (a first '
                                          '/joint_states)' if self.arm_poll is not None else
@@ -292,7 +407,11 @@ class Teleop(Node):
                   'qd_c': ' '.join(f'{v:+.3f}' for v in self._qd_c),
                   'held_by': hold_notice(self._controller_mode, self._protective_stop) or 'none'}
         values.update(self.resumes)
-        if not self.interactive:
+        values.update(self.counts)
+        if self.master is not None:
+            values['tracking_error_rad_max'] = self._tracking_max
+            self._tracking_max = 0.0
+        if self.scripted:
             values['profile'] = self.profile.name or self.params['profile_file']
             values['elapsed_s'] = self._t - self._t0 if self._t0 is not None else 0.0
         self.diag_pub.publish(diag.array(to_time(self._t),
@@ -303,6 +422,12 @@ class Teleop(Node):
         self.read_contact_wrench()
         label = (f'jog j{self.keys.joint + 1} at {self.keys.speed:.2f} rad/s'
                  if self.keys is not None else '')
+        if self.master is not None:
+            error = self.master.tracking_error()
+            label = ('master: ' + (self._zero_reason or 'following') +
+                     ('' if error is None else f', |q_t - q| {np.abs(error).max():.4f} rad'))
+        elif self.joy is not None:
+            label = 'joy: ' + (self._zero_reason or 'deadman held')
         notice = ' | '.join(n for n in (hold_notice(self._controller_mode,
                                                     self._protective_stop), self._notice) if n)
         line = status_line(self._t, self._qd_c, self._force, self._controller_mode, label,
@@ -314,7 +439,8 @@ class Teleop(Node):
             self.get_logger().info(line, throttle_duration_sec=LOG_STATUS_PERIOD_S)
 
     def destroy_node(self) -> None:
-        self.wrench_poll.destroy()
+        if self.master is not None:
+            self.arm_states.destroy()
         if self.terminal is not None:
             self.terminal.restore()
             if self.tty_out:
