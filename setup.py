@@ -9,7 +9,7 @@ package_name = 'tactile_arm'
 # One executable per node (the ament layout puts them in lib/tactile_arm). Each entry installs
 # the stop request before it imports its node (tactile_arm/node_entry.py).
 NODE_EXECUTABLES = ['arm_driver', 'taxel_skin', 'torque_sensors', 'force_estimator',
-                    'taclink_camera', 'admittance_controller', 'teleop']
+                    'taclink_camera', 'admittance_controller', 'teleop', 'scene']
 # not a node: several of them in one process (`tactile-arm launch <scenario> --compose`)
 CONTAINER = 'container'
 
@@ -22,6 +22,7 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/config', glob('config/*.npz')),
+        ('share/' + package_name + '/config', glob('config/*.json')),
         ('share/' + package_name + '/config/teleop_profiles',
          glob('config/teleop_profiles/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.yaml')),

@@ -18,6 +18,7 @@ launch:
 - arg: {name: teleop, default: 'false'}
 - arg: {name: profile, default: toward_fixture_0p2.yaml}
 - arg: {name: sensing, default: 'true'}    # taclink_camera + force_estimator (soft link)
+- arg: {name: scene, default: 'false'}     # scene: /scene/markers + /robot_description (RViz, Foxglove)
 - node:
     pkg: tactile_arm
     exec: arm_driver
@@ -71,3 +72,11 @@ launch:
     - {name: use_sim_time, value: $(var use_sim_time)}
     - {name: profile_file, value: $(var profile)}
     ros_args: -r /contact/wrench:=$(var contact_wrench)
+- node:
+    pkg: tactile_arm
+    exec: scene
+    name: scene
+    if: $(var scene)
+    param:
+    - {from: $(find-pkg-share tactile_arm)/config/scene.yaml}
+    - {name: link, value: $(var link)}

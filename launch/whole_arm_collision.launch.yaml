@@ -17,6 +17,7 @@ launch:
 - arg: {name: strategy, default: reactive}
 - arg: {name: start_positions, default: ''}
 - arg: {name: teleop, default: 'false'}
+- arg: {name: scene, default: 'false'}     # scene: /scene/markers + /robot_description (RViz, Foxglove)
 - arg: {name: profile, default: whole_arm_upper_arm_0p2.yaml}
 - node:
     pkg: tactile_arm
@@ -75,3 +76,11 @@ launch:
     - {name: use_sim_time, value: $(var use_sim_time)}
     - {name: n_joints, value: 4}
     - {name: profile_file, value: $(var profile)}
+- node:
+    pkg: tactile_arm
+    exec: scene
+    name: scene
+    if: $(var scene)
+    param:
+    - {from: $(find-pkg-share tactile_arm)/config/scene.yaml}
+    - {name: scenario, value: whole_arm_4dof_obstacle}

@@ -18,6 +18,7 @@ NODE_MODULES = {
     'taclink_camera': 'tactile_arm.nodes.taclink_camera',
     'admittance_controller': 'tactile_arm.nodes.admittance_controller',
     'teleop': 'tactile_arm.nodes.teleop',
+    'scene': 'tactile_arm.nodes.scene',
     'container': 'tactile_arm.nodes.container',   # several nodes in one process
 }
 
@@ -44,4 +45,5 @@ force_estimator = _entry(NODE_MODULES['force_estimator'])
 taclink_camera = _entry(NODE_MODULES['taclink_camera'])
 admittance_controller = _entry(NODE_MODULES['admittance_controller'])
 teleop = _entry(NODE_MODULES['teleop'])
+scene = _entry(NODE_MODULES['scene'])
 container = _entry(NODE_MODULES['container'])

@@ -15,6 +15,7 @@ NODE_SPECS = {
     'admittance_controller': 'tactile_arm.control.node_config:ADMITTANCE_CONTROLLER_PARAMS',
     'teleop': 'tactile_arm.control.node_config:TELEOP_PARAMS',
     'taclink_camera': 'tactile_arm.taclink.node_config:TACLINK_CAMERA_PARAMS',
+    'scene': 'tactile_arm.viz.node_config:SCENE_PARAMS',
 }
 
 

@@ -29,6 +29,7 @@ NODE_CLASSES = {
     'taclink_camera': 'tactile_arm.nodes.taclink_camera:TacLinkCamera',
     'admittance_controller': 'tactile_arm.nodes.admittance_controller:AdmittanceController',
     'teleop': 'tactile_arm.nodes.teleop:Teleop',
+    'scene': 'tactile_arm.nodes.scene:Scene',
 }
 
 
