@@ -21,7 +21,9 @@ def main() -> int:
     seconds = float(sys.argv[1])
     rclpy.init()
     node = rclpy.create_node('netns_probe')
-    stream = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+    # reliable: a best-effort reader on a loaded machine lost the first zero command, and the
+    # next report of an unchanged value came 50 messages (100 ms) later, a figure of the probe
+    stream = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 

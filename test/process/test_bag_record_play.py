@@ -224,8 +224,10 @@ def test_launch_record_has_every_stream_from_its_first_message(procs, tmp_path):
     exception: rclpy's own publisher, volatile, whose first messages (the parameters declared
     while a node is built) come before any recorder has matched it."""
     bag = tmp_path / 'run'
+    # --duration counts from the launch: on a loaded CI machine the start-up and the driver's
+    # hold until the recorder listens took 6.7 of 8 s once (648 joint states)
     out = procs.run(tactile_arm_cmd() + ['launch', 'ur5e_taclink', 'teleop:=true', '--record',
-                                         str(bag), '--duration', '8'], timeout=180)
+                                         str(bag), '--duration', '12'], timeout=180)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     info, channels, messages = read_independently(bag)
     check_metadata_agrees(info, channels, messages)

@@ -413,18 +413,26 @@ def test_forged_estimates_are_refused_and_a_reaction_is_held_to_the_safe_speed(p
             m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = force
             wrench.publish(m)
 
-        assert probe.spin_until(lambda: states and w.mode in ('hold', 'pass_through'), UP), \
+        assert probe.spin_until(lambda: states and w.mode in ('hold', 'pass_through')
+                                and math.isfinite(w.q1) and w.cmd is not None, UP), \
             procs.log(controller)
         q0 = w.q1
         from builtin_interfaces.msg import Time
-        end = time.monotonic() + 2.0
-        while time.monotonic() < end:          # 100 Hz of forgeries
-            forge((-1e4, 0.0, 0.0), (-0.45, -0.21, 0.32))            # 10 kN, 31 mm off
+        # 150 pairs of forgeries at up to 100 Hz (a loaded machine sends them slower: counted
+        # by pairs sent, not by seconds), then the controller's counts of them
+        for _ in range(150):
+            forge((-1e4, 0.0, 0.0), (-0.45, -0.21, 0.32),            # 10 kN, 31 mm off,
+                  probe.node.get_clock().now().to_msg())              # and fresh
             forge((-0.5, 0.0, 0.0), (-0.45, -0.21, 0.32), Time())     # stamp 0
             probe.spin_for(0.01)
-        _, values = w.status('admittance_controller: contact estimate')
-        assert int(values['implausible_force']) >= 100, values
-        assert int(values['stale']) >= 100 and int(values['point_off_surface']) >= 100, values
+
+        def counted():
+            _, values = w.status('admittance_controller: contact estimate')
+            return (int(values.get('implausible_force', 0)) >= 100
+                    and int(values.get('stale', 0)) >= 100
+                    and int(values.get('point_off_surface', 0)) >= 100)
+        assert probe.spin_until(counted, 10.0), \
+            w.status('admittance_controller: contact estimate')[1]
         assert 'reactive' not in w.modes and abs(w.q1 - q0) < 1e-3, (w.modes, w.q1 - q0)
         # plausible (to a controller told the sensing reports up to 2 kN), on the skin: it
         # reacts, and the reaction is held to the safe speed at the contact
@@ -438,11 +446,19 @@ def test_forged_estimates_are_refused_and_a_reaction_is_held_to_the_safe_speed(p
         direction = on_skin - kin.point_position([0.0, 0.0, 0.13])
         push = -500.0 * direction / np.linalg.norm(direction)        # into the link, 500 N
         fastest = 0.0
-        end = time.monotonic() + 1.0
-        while time.monotonic() < end:
+        # stamped now (the driver stamps with the system clock): the probe's own latest joint
+        # state lags on a loaded machine, and its stamp was refused as stale there; forged
+        # until the reaction has run 0.5 s (at most 10 s)
+        end = time.monotonic() + 10.0
+        reacting_since = None
+        while time.monotonic() < end and (reacting_since is None
+                                          or time.monotonic() - reacting_since < 0.5):
             kin.set_joint_positions(np.array(states[-1].position))
-            forge(push, kin.point_position([0.0, -0.0535, 0.13]))
+            forge(push, kin.point_position([0.0, -0.0535, 0.13]),
+                  probe.node.get_clock().now().to_msg())
             probe.spin_for(0.01)
+            if reacting_since is None and w.mode == 'reactive':
+                reacting_since = time.monotonic()
             if w.cmd is not None and w.mode == 'reactive':
                 v = kin.contact_jacobian(np.array(states[-1].position),
                                          kin.point_position([0.0, -0.0535, 0.13])) @ w.cmd
