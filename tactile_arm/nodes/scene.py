@@ -5,8 +5,8 @@
   ``/sim/taclink/nodes`` (the driver's skin nodes, link frame), ``/contact/wrench`` +
   ``/contact/point`` (the estimate), ``/ground_truth/contact_wrench`` + ``contact_point`` and
   ``/ground_truth/gauge_wrench``;
-- out: ``/scene/markers`` (visualization_msgs/MarkerArray, frame ``world``): namespace
-  ``links`` (the MJCF's geoms), ``taclink_skin`` (the nodes, white at rest to red at 10 mm
+- out: ``/scene/markers`` (visualization_msgs/MarkerArray, frame ``world``, at ``rate_hz``):
+  namespace ``links`` (the MJCF's geoms), ``taclink_skin`` (the nodes, white at rest to red at 10 mm
   inward), ``contact_estimate`` (orange arrow ending at the estimated point), ``contact_truth``
   (green), ``gauge`` (blue, at the gauge); ``/robot_description`` (std_msgs/String, the MJCF
   text, kept for late joiners); ``/diagnostics``.
@@ -20,6 +20,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point, PointStamped, WrenchStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState, PointCloud2
 from std_msgs.msg import ColorRGBA, String
@@ -87,7 +88,11 @@ class Scene(Node):
         self._index = JointIndex(self.scene.joints)
         self.counts = diag.Counts()
         self.reject = diag.Refusals(self.get_logger(), self.counts, diag.WARN_PERIOD_S)
-        self.inputs = {key: PolledSubscription(self, t, topic, SENSOR, key)
+        # the newest message of each input is all a view needs: a depth of 1 lets DDS drop
+        # the rest (the 500 Hz streams would be taken 50 at a time at 10 Hz)
+        newest = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                            reliability=SENSOR.reliability)
+        self.inputs = {key: PolledSubscription(self, t, topic, newest, key)
                        for key, (t, topic) in INPUTS.items()}
         self.latest: Dict[str, object] = {}
         self.markers_pub = self.create_publisher(MarkerArray, '/scene/markers', PUBLISHED_STREAM)

@@ -9,7 +9,7 @@ SCENE_PARAMS = (
               read_only=True),
     ParamSpec('link', 'soft', 'soft (the TacLink) or stiff (the acrylic pipe), as the driver\'s',
               choices=('soft', 'stiff'), read_only=True),
-    ParamSpec('rate_hz', 20.0, 'Rate of /scene/markers (wall clock)', min_value=1.0,
+    ParamSpec('rate_hz', 10.0, 'Rate of /scene/markers (wall clock)', min_value=1.0,
               max_value=100.0, read_only=True),
     ParamSpec('force_scale_m_per_N', 0.1, 'Length of the force arrows per newton (m/N)',
               min_value=0.001, max_value=10.0),
