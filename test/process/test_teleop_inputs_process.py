@@ -60,9 +60,15 @@ def test_the_arm_follows_a_master_arm_at_0p2_rad_s_and_stops_when_it_goes_silent
     with GraphProbe() as probe:
         arm = Arm(probe)
         master = probe.publisher(JointState, '/master/joint_states')
-        assert probe.spin_until(lambda: arm.q is not None and arm.commands, UP), \
+        # the teleop must hear the master before it moves (master states sent before its
+        # subscription matched are lost: once in CI the arm stood still for a second)
+        assert probe.spin_until(lambda: arm.q is not None and arm.commands
+                                and master.get_subscription_count() > 0, UP), \
             procs.log(teleop) + procs.log(driver)
         q0 = arm.q.copy()
+        for _ in range(30):                             # 0.3 s holding still
+            master.publish(JointState(name=JOINTS, position=q0.tolist()))
+            probe.spin_for(0.01)
         errors = []
         silent = time.monotonic()
         start = time.monotonic()
@@ -116,8 +122,8 @@ def test_a_joy_stream_jogs_the_arm_and_releasing_the_deadman_stops_it_within_a_p
         probe.node.create_subscription(WrenchStamped, '/teleop/force_feedback',
                                        feedback.append, 10)
         contact = probe.publisher(WrenchStamped, '/contact/wrench')
-        assert probe.spin_until(lambda: arm.q is not None and arm.commands, UP), \
-            procs.log(teleop)
+        assert probe.spin_until(lambda: arm.q is not None and arm.commands
+                                and pad.get_subscription_count() > 0, UP), procs.log(teleop)
 
         def send(axis0, deadman, seconds):
             end = time.monotonic() + seconds
