@@ -29,6 +29,7 @@ the controller while the contact is still there, and the refusal is shown); ``p`
 """
 
 import atexit
+from dataclasses import replace
 import math
 import os
 import select
@@ -58,6 +59,7 @@ from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.parameters import declare
 from tactile_arm.ros.polled import PolledSubscription
 from tactile_arm.ros.qos import COMMAND, DIAGNOSTICS, for_rate, LATCHED, PUBLISHED_STREAM, SENSOR
+from tactile_arm.ros.raw_inputs import CdrError, JointStateReader
 from tactile_arm.skin.node_config import split_names
 
 KEY_POLL_S = 0.02
@@ -121,8 +123,8 @@ class Teleop(Node):
                                                        self.master_callback, SENSOR)
             self.arm_states = PolledSubscription(self, JointState, '/joint_states', SENSOR,
                                                  'arm_states')
+            self.arm_state_reader = JointStateReader()     # read serialized, as the others
         elif p['mode'] == 'joy':
-            from dataclasses import replace
             self.joy = JoyInput(replace(joy_mapping(p), timeout_s=p['input_timeout_s']),
                                 p['n_joints'])
             self.joy_sub = self.create_subscription(Joy, '/joy', self.joy_callback, SENSOR)
@@ -260,7 +262,11 @@ class Teleop(Node):
         waiting = self.arm_states.take()
         if not waiting:
             return
-        msg = deserialize_message(waiting[-1], JointState)
+        try:
+            msg = self.arm_state_reader.read(waiting[-1])
+        except CdrError as exc:
+            self.reject('arm_state_refused', f'/joint_states refused: {exc}')
+            return
         index = self._arm_index(msg.name)
         if index is None or len(msg.position) != len(msg.name):
             self.reject('arm_state_refused', '/joint_states refused: it lacks some of '

@@ -97,6 +97,8 @@ class SkinInertia:
         # u_i . a_i is linear in z = (a_o, alpha, omega_j omega_k): a basis (N, 12) of it, and
         # the modes it reaches (a rigid link's load is smooth: a few harmonics around the
         # barrel; the others get none, to rounding), so an update works on those alone
+        # (forces f_i = -m_i u_i . a_i, with u . (omega x (omega x r)) = (omega . r)(omega . u)
+        # - |omega|^2 (r . u): the products omega_j omega_k times S_jk, symmetric)
         r, u = self.rest, self.inward
         ru = np.einsum('ij,ij->i', r, u)
         sym = [0.5 * (r[:, j] * u[:, k] + r[:, k] * u[:, j]) - (j == k) * ru
@@ -173,20 +175,6 @@ class SkinInertia:
         self._v = np.zeros(self._kept.size)
         self._last: Optional[LinkMotion] = None
         self.depths = np.zeros(self.n)
-
-    def nodal_forces(self, rotation: np.ndarray, acceleration: np.ndarray,
-                     angular_acceleration: np.ndarray, angular_velocity: np.ndarray
-                     ) -> np.ndarray:
-        """f_i = m_i u_i . (g_c - a_i) (N) for the link frame's motion given in the world."""
-        rt = np.asarray(rotation, dtype=float).reshape(3, 3).T
-        a_o, alpha, omega = rt @ acceleration, rt @ angular_acceleration, rt @ angular_velocity
-        r, u = self.rest, self.inward
-        # u . (omega x (omega x r)) = (omega . r)(omega . u) - |omega|^2 (r . u)
-        centripetal = (r @ omega) * (u @ omega) - (omega @ omega) * np.einsum('ij,ij->i', r, u)
-        accel = u @ a_o + self._r_cross_u @ alpha + centripetal
-        if self.gravity is not None:
-            accel = accel - u @ (rt @ self.gravity)
-        return -self.masses * accel
 
     def update(self, motion: LinkMotion) -> np.ndarray:
         last = self._last

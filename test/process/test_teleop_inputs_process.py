@@ -53,10 +53,15 @@ class Arm:
                 self.diags = {kv.key: kv.value for kv in st.values}
 
 
+def _graph(procs, mode: str):
+    """The driver at real time, the controller on the ground truth, and the teleop."""
+    return (_start(procs, 'arm_driver', 'mode:=realtime', 'publish_clock:=false'),
+            _start(procs, 'admittance_controller', ros_args=GROUND_TRUTH),
+            _start(procs, 'teleop', f'mode:={mode}'))
+
+
 def test_the_arm_follows_a_master_arm_at_0p2_rad_s_and_stops_when_it_goes_silent(procs):
-    driver = _start(procs, 'arm_driver', 'mode:=realtime', 'publish_clock:=false')
-    controller = _start(procs, 'admittance_controller', ros_args=GROUND_TRUTH)
-    teleop = _start(procs, 'teleop', 'mode:=master')
+    driver, controller, teleop = _graph(procs, 'master')
     with GraphProbe() as probe:
         arm = Arm(probe)
         master = probe.publisher(JointState, '/master/joint_states')
@@ -112,9 +117,7 @@ def test_the_arm_follows_a_master_arm_at_0p2_rad_s_and_stops_when_it_goes_silent
 
 
 def test_a_joy_stream_jogs_the_arm_and_releasing_the_deadman_stops_it_within_a_period(procs):
-    driver = _start(procs, 'arm_driver', 'mode:=realtime', 'publish_clock:=false')
-    controller = _start(procs, 'admittance_controller', ros_args=GROUND_TRUTH)
-    teleop = _start(procs, 'teleop', 'mode:=joy')
+    driver, controller, teleop = _graph(procs, 'joy')
     with GraphProbe() as probe:
         arm = Arm(probe)
         pad = probe.publisher(Joy, '/joy')

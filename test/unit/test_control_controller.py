@@ -213,18 +213,25 @@ def test_operator_silence_and_bad_inputs_never_move_the_arm(stiff_kinematics):
     assert ctl.contact_point([0.0, math.nan, 0.0]) == 'non_finite'
 
 
-def test_reactive_on_contact_and_restart_when_time_goes_back(stiff_kinematics):
-    ctl = _controller(stiff_kinematics)
+def _press_joint_1_back(ctl, kin, force_N: float):
+    """The arm at zero moving toward the contact at 0.2 rad/s, and an estimate of
+    ``force_N`` at a point of the link pushing joint 1 back; the command of that step, and the
+    unit push direction."""
     _feed(ctl, 0.0)
-    kin = stiff_kinematics
     kin.set_joint_positions(ZERO6)
     point = kin.point_position([0.05, 0.0, 0.13])
+    push = -kin.contact_jacobian(ZERO6, point)[:, 0]
+    push /= np.linalg.norm(push)
     ctl.joint_state(0.002, ZERO6, [0.2, 0, 0, 0, 0, 0], ZERO6)
     ctl.contact_point(point)
-    ctl.contact_estimate(-0.8 * kin.contact_jacobian(ZERO6, point)[:, 0]
-                         / np.linalg.norm(kin.contact_jacobian(ZERO6, point)[:, 0]))
+    ctl.contact_estimate(force_N * push)
     ctl.operator_command(TOWARD)
-    step = ctl.command()
+    return ctl.command(), push
+
+
+def test_reactive_on_contact_and_restart_when_time_goes_back(stiff_kinematics):
+    ctl = _controller(stiff_kinematics)
+    step, _ = _press_joint_1_back(ctl, stiff_kinematics, 0.8)
     assert step.mode == 'reactive' and step.engaged
     assert step.external_torque[0] < 0.0 and step.contact_force == pytest.approx(0.8)
     assert step.joint_velocity[0] < 0.2        # Eq. 3 decelerates joint 1 from qd_c(t0)
@@ -359,17 +366,8 @@ def test_the_reaction_moves_the_contact_point_at_most_at_the_safe_speed(soft_kin
 def test_resuming_is_refused_while_the_contact_is_still_there(stiff_kinematics):
     """~/clear (issue 15): a latched reaction is released only once f_c is below eps_c."""
     ctl = _controller(stiff_kinematics)
-    _feed(ctl, 0.0)
-    kin = stiff_kinematics
-    kin.set_joint_positions(ZERO6)
-    point = kin.point_position([0.05, 0.0, 0.13])
-    push = -kin.contact_jacobian(ZERO6, point)[:, 0]
-    push /= np.linalg.norm(push)
-    ctl.joint_state(0.002, ZERO6, [0.2, 0, 0, 0, 0, 0], ZERO6)
-    ctl.contact_point(point)
-    ctl.contact_estimate(0.8 * push)
-    ctl.operator_command(TOWARD)
-    assert ctl.command().engaged
+    step, push = _press_joint_1_back(ctl, stiff_kinematics, 0.8)
+    assert step.engaged
     reason = ctl.clear()
     assert reason is not None and 'f_c = 0.8 N >= eps_c = 0.4 N' in reason
     assert ctl.strategy.engaged                       # still latched
