@@ -9,7 +9,7 @@ package_name = 'tactile_arm'
 # One executable per node (the ament layout puts them in lib/tactile_arm). Each entry installs
 # the stop request before it imports its node (tactile_arm/node_entry.py).
 NODE_EXECUTABLES = ['arm_driver', 'taxel_skin', 'torque_sensors', 'force_estimator',
-                    'taclink_camera', 'admittance_controller', 'teleop', 'scene']
+                    'taclink_camera', 'admittance_controller', 'teleop', 'scene', 'viewer']
 # not a node: several of them in one process (`tactile-arm launch <scenario> --compose`)
 CONTAINER = 'container'
 

@@ -19,6 +19,8 @@ launch:
 - arg: {name: profile, default: toward_fixture_0p2.yaml}
 - arg: {name: sensing, default: 'true'}    # taclink_camera + force_estimator (soft link)
 - arg: {name: scene, default: 'false'}     # scene: /scene/markers + /robot_description (RViz, Foxglove)
+- arg: {name: viewer, default: 'false'}    # viewer: the arm live in a web browser (docs/viewer.md)
+- arg: {name: viewer_port, default: '8080'}   # its page: http://127.0.0.1:<port> (0: a free port)
 - node:
     pkg: tactile_arm
     exec: arm_driver
@@ -80,3 +82,12 @@ launch:
     param:
     - {from: $(find-pkg-share tactile_arm)/config/scene.yaml}
     - {name: link, value: $(var link)}
+- node:
+    pkg: tactile_arm
+    exec: viewer
+    name: viewer
+    if: $(var viewer)
+    param:
+    - {from: $(find-pkg-share tactile_arm)/config/viewer.yaml}
+    - {name: link, value: $(var link)}
+    - {name: port, value: $(var viewer_port)}

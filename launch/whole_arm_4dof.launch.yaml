@@ -7,6 +7,8 @@ launch:
 - arg: {name: mode, default: realtime}
 - arg: {name: use_sim_time, default: 'false'}   # true: sim time + /clock (slowed, lockstep)
 - arg: {name: thread_priority, default: '0'}   # no controller, no loop to protect: the normal scheduler (50: SCHED_FIFO)
+- arg: {name: viewer, default: 'false'}    # viewer: the arm live in a web browser (docs/viewer.md)
+- arg: {name: viewer_port, default: '8080'}   # its page: http://127.0.0.1:<port> (0: a free port)
 - node:
     pkg: tactile_arm
     exec: arm_driver
@@ -40,3 +42,12 @@ launch:
     - {from: $(find-pkg-share tactile_arm)/config/force_estimator.yaml}
     - {name: thread_priority, value: $(var thread_priority)}
     - {name: use_sim_time, value: $(var use_sim_time)}
+- node:
+    pkg: tactile_arm
+    exec: viewer
+    name: viewer
+    if: $(var viewer)
+    param:
+    - {from: $(find-pkg-share tactile_arm)/config/viewer.yaml}
+    - {name: scenario, value: whole_arm_4dof}
+    - {name: port, value: $(var viewer_port)}

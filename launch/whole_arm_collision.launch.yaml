@@ -18,6 +18,8 @@ launch:
 - arg: {name: start_positions, default: ''}
 - arg: {name: teleop, default: 'false'}
 - arg: {name: scene, default: 'false'}     # scene: /scene/markers + /robot_description (RViz, Foxglove)
+- arg: {name: viewer, default: 'false'}    # viewer: the arm live in a web browser (docs/viewer.md)
+- arg: {name: viewer_port, default: '8080'}   # its page: http://127.0.0.1:<port> (0: a free port)
 - arg: {name: profile, default: whole_arm_upper_arm_0p2.yaml}
 - node:
     pkg: tactile_arm
@@ -84,3 +86,12 @@ launch:
     param:
     - {from: $(find-pkg-share tactile_arm)/config/scene.yaml}
     - {name: scenario, value: whole_arm_4dof_obstacle}
+- node:
+    pkg: tactile_arm
+    exec: viewer
+    name: viewer
+    if: $(var viewer)
+    param:
+    - {from: $(find-pkg-share tactile_arm)/config/viewer.yaml}
+    - {name: scenario, value: whole_arm_4dof_obstacle}
+    - {name: port, value: $(var viewer_port)}

@@ -19,6 +19,7 @@ NODE_MODULES = {
     'admittance_controller': 'tactile_arm.nodes.admittance_controller',
     'teleop': 'tactile_arm.nodes.teleop',
     'scene': 'tactile_arm.nodes.scene',
+    'viewer': 'tactile_arm.nodes.viewer',
     'container': 'tactile_arm.nodes.container',   # several nodes in one process
 }
 
@@ -46,4 +47,5 @@ taclink_camera = _entry(NODE_MODULES['taclink_camera'])
 admittance_controller = _entry(NODE_MODULES['admittance_controller'])
 teleop = _entry(NODE_MODULES['teleop'])
 scene = _entry(NODE_MODULES['scene'])
+viewer = _entry(NODE_MODULES['viewer'])
 container = _entry(NODE_MODULES['container'])

@@ -16,6 +16,7 @@ NODE_SPECS = {
     'teleop': 'tactile_arm.control.node_config:TELEOP_PARAMS',
     'taclink_camera': 'tactile_arm.taclink.node_config:TACLINK_CAMERA_PARAMS',
     'scene': 'tactile_arm.viz.node_config:SCENE_PARAMS',
+    'viewer': 'tactile_arm.viz.node_config:VIEWER_PARAMS',
 }
 
 

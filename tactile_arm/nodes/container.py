@@ -30,6 +30,7 @@ NODE_CLASSES = {
     'admittance_controller': 'tactile_arm.nodes.admittance_controller:AdmittanceController',
     'teleop': 'tactile_arm.nodes.teleop:Teleop',
     'scene': 'tactile_arm.nodes.scene:Scene',
+    'viewer': 'tactile_arm.nodes.viewer:Viewer',
 }
 
 

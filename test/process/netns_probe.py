@@ -23,7 +23,9 @@ def main() -> int:
     node = rclpy.create_node('netns_probe')
     # reliable: a best-effort reader on a loaded machine lost the first zero command, and the
     # next report of an unchanged value came 50 messages (100 ms) later, a figure of the probe
-    stream = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    # depth 10000 (20 s at 500 Hz): on a loaded machine the probe lagged more than the 2 s
+    # of a depth of 1000, and the oldest samples (the zero commands of the cut) were replaced
+    stream = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 

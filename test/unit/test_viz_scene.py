@@ -1,12 +1,14 @@
 """The scene markers of an MJCF (issue 12): geoms posed from joint positions, the skin, arrows."""
 
+import mujoco
 import numpy as np
 import pytest
 
 from tactile_arm.resources import model_path
 from tactile_arm.sim.mjcf_gen import UR5E_JOINTS, ur5e_start_pose
 from tactile_arm.sim.whole_arm_gen import JOINTS as WHOLE_ARM_JOINTS
-from tactile_arm.viz.scene import (ARROW, CYLINDER, force_arrow, SceneModel, SPHERE_LIST)
+from tactile_arm.viz.scene import (ARROW, CYLINDER, force_arrow, SceneModel, skin_depths,
+                                   SPHERE_LIST)
 
 
 def test_the_ur5e_scene_draws_its_geoms_without_the_skin_node_spheres():
@@ -60,3 +62,41 @@ def test_the_whole_arm_scene_loads_as_it_is():
     assert scene.geom_markers() and scene.link_pose() is None
     with pytest.raises(ValueError, match='no joint'):
         SceneModel(model_path('whole_arm_4dof'), ['nope'])
+
+
+def test_the_kinotex_taxels_sit_on_their_skin_cylinders_in_the_image_order():
+    from tactile_arm.sim.world import SCENARIOS
+    spec = SCENARIOS['whole_arm_4dof']
+    scene = SceneModel(model_path('whole_arm_4dof'), spec.joints, patches=spec.patches)
+    assert scene.patches == ('upper_arm', 'forearm')
+    scene.set_positions(np.zeros(4))
+    m, d = scene.model, scene.data
+    for patch in scene.patches:
+        geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f'{patch}_skin')
+        radius = m.geom_size[geom][0]
+        centres = scene.taxel_positions(patch)
+        assert centres.shape == (60, 3) and scene.taxel_shape(patch) == (10, 6)
+        # each taxel centre is on the mantle: at the skin's radius from the cylinder's axis
+        rot = d.geom_xmat[geom].reshape(3, 3)
+        local = (centres - d.geom_xpos[geom]) @ rot
+        np.testing.assert_allclose(np.hypot(local[:, 0], local[:, 1]), radius, atol=1e-9)
+        # image order: row-major (n_y, n_x); neighbours along a row are one X pitch apart
+        # (21.5 mm of arc), along a column one Y pitch (22 mm along the axis)
+        grid = local.reshape(10, 6, 3)
+        np.testing.assert_allclose(np.abs(np.diff(grid[:, :, 2], axis=0)), 0.022, atol=1e-9)
+        chord = np.linalg.norm(np.diff(grid[:, :, :2], axis=1), axis=2)
+        np.testing.assert_allclose(chord, 2 * radius * np.sin(0.0215 / (2 * radius)), atol=1e-9)
+        image = np.zeros((10, 6), np.uint16)
+        image[3, 2] = 4095
+        marker = scene.taxel_marker(patch, image)
+        assert marker.ns == f'taxels_{patch}' and len(marker.points) == 60
+        red = marker.colors[:, 1] < 0.1
+        assert np.flatnonzero(red).tolist() == [3 * 6 + 2]
+        with pytest.raises(ValueError, match='taxels'):
+            scene.taxel_marker(patch, np.zeros((6, 10, 2)))
+
+
+def test_skin_depths_are_the_inward_radial_displacements():
+    nodes = np.array([[0.05, 0.0, 0.1], [0.0, -0.05, 0.2]])
+    shift = np.array([[-0.003, 0.0, 0.01], [0.0, -0.002, 0.0]])     # in, then out
+    np.testing.assert_allclose(skin_depths(nodes, shift), [0.003, -0.002])
