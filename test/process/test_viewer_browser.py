@@ -5,8 +5,9 @@ What the page draws is read from its pixels: the arm and the gauge in their MJCF
 estimated contact force as a magenta arrow (a colour no geom has). The arrow must appear while
 the operator holds the TacLink pressed on the gauge (the controller's strategy ``none``: the
 operator's command passes) and go away once the operator drives the arm off it. Every request
-the page makes is recorded: nothing may leave the machine (no CDN). ``TACTILE_ARM_VIEWER_SCREENSHOT=PATH`` keeps the screenshot taken during
-the contact (docs/viewer.png is one).
+the page makes is recorded: nothing may leave the machine (no CDN).
+``TACTILE_ARM_VIEWER_SCREENSHOT=PATH`` keeps the screenshot taken during the contact
+(docs/viewer.png is one).
 
 The graph runs in sim time at 0.25x here: this machine has no GPU, so chromium renders WebGL in
 software (SwiftShader), and beside the real-time graph (150-165 % of the 2 cores at rest) the page
