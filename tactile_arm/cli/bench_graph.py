@@ -27,7 +27,10 @@ Workloads: ``ur5e_taclink`` (paper 001: the operator drives joint 1 into the gau
 and the forearm along the Fig. 4 plan; latency is taxel frame -> ``/contact/wrench``).
 
 ``--record`` runs the same workload a second time with ``launch --record`` (``bag record -a``
-beside the graph) and prints both runs side by side.
+beside the graph) and prints both runs side by side; ``--viewer`` likewise with the web viewer
+(``viewer:=true``), and ``--browser`` with its page open in a headless chromium as well (its CPU,
+Playwright's driver included, is the "browser" row: on this machine without a GPU it renders
+WebGL in software).
 """
 
 from collections import defaultdict
@@ -93,6 +96,11 @@ def register_bench(bsub) -> None:
     g.add_argument('--compose', default='', metavar='NODES',
                    help='launch --compose NODES: these nodes (or "sensing": all but the '
                    'driver) in one process')
+    g.add_argument('--viewer', action='store_true',
+                   help='also run with the web viewer (viewer:=true) and compare')
+    g.add_argument('--browser', action='store_true',
+                   help='with --viewer: open its page in a headless chromium (Playwright) for '
+                   'the run, and measure the browser\'s CPU too')
     g.add_argument('--json', default='', help='write the figures to FILE')
     g.set_defaults(bench_main=bench_graph)
     register_demo_bench(bsub)
@@ -341,12 +349,14 @@ def observed_latency(seen: Observed, t0: float, t1: float, controller: bool) -> 
 
 
 def run_once(workload: Workload, duration: float, record: bool, sets: Sequence[str],
-             launch_args: Sequence[str], tmp: Path, compose: str = '') -> Dict[str, Any]:
+             launch_args: Sequence[str], tmp: Path, compose: str = '', viewer: bool = False,
+             browser: bool = False) -> Dict[str, Any]:
     """Launch the graph, measure a window of ``duration`` s, stop it; the figures."""
     from tactile_arm.cli.env import child_env, ensure_ament_prefix, stop_process_group
     ensure_ament_prefix()
+    extra = ['viewer:=true', 'viewer_port:=0'] if viewer else []
     cmd = [sys.executable, '-m', 'tactile_arm.cli.main', 'launch', workload.launch,
-           *workload.launch_args, *launch_args, '--color', 'never']
+           *workload.launch_args, *launch_args, *extra, '--color', 'never']
     for item in (*workload.sets, *sets):
         cmd += ['--set', item]
     if compose:
@@ -355,13 +365,15 @@ def run_once(workload: Workload, duration: float, record: bool, sets: Sequence[s
     if record:
         shutil.rmtree(bag, ignore_errors=True)
         cmd += ['--record', str(bag)]
-    log_path = tmp / ('launch_record.log' if record else 'launch.log')
+    log_path = tmp / ('launch_record.log' if record else
+                      'launch_viewer.log' if viewer else 'launch.log')
     targets = probe_targets() if workload.probe else []
     observer = Observer()
     with open(log_path, 'wb') as log:
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=child_env(),
                                 start_new_session=True, stdin=subprocess.DEVNULL)
     tree = ProcessTree(proc.pid)
+    page = None
     seen = observer.seen
     probe_k = 0
     next_probe = time.monotonic()
@@ -394,11 +406,15 @@ def run_once(workload: Workload, duration: float, record: bool, sets: Sequence[s
                 raise RuntimeError(f'the graph did not come up in {STARTUP_TIMEOUT_S:.0f} s '
                                    f'({counts}):\n'
                                    + log_path.read_text(errors='replace')[-3000:])
+        if browser:
+            page = open_page(log_path, step)
         warm_end = time.monotonic() + WARM_UP_S
         while time.monotonic() < warm_end:
             observer.discover()
             step(0.5)
+        mine = ProcessTree(os.getpid())          # the browser: Playwright's driver, chromium
         t0 = time.monotonic()
+        browser0 = mine.cpu().get(BROWSER_PROCESS, 0.0)
         cpu0 = tree.cpu()
         self0 = _self_cpu()
         slices = [(t0, cpu0)]
@@ -407,6 +423,7 @@ def run_once(workload: Workload, duration: float, record: bool, sets: Sequence[s
             slices.append((time.monotonic(), tree.cpu()))
         t1 = time.monotonic()
         self1 = _self_cpu()
+        browser1 = mine.cpu().get(BROWSER_PROCESS, 0.0)
         step(1.5)                    # the diagnostics of the window's end
         observer.discover(every_topic=True)
         step(1.0)                    # the new subscriptions match
@@ -414,11 +431,35 @@ def run_once(workload: Workload, duration: float, record: bool, sets: Sequence[s
         step(RATES_S)
         r1 = time.monotonic()
     finally:
+        if page is not None:
+            page.close()
         observer.close()
         stop_process_group(proc)
     log_text = log_path.read_text(errors='replace')
-    return summarise(workload, seen, slices, t0, t1, (r0, r1), self1 - self0, log_text,
-                     bag if record else None)
+    figures = summarise(workload, seen, slices, t0, t1, (r0, r1), self1 - self0, log_text,
+                        bag if record else None)
+    figures['label'] = ('with recorder' if record else 'with viewer + browser' if browser
+                        else 'with viewer' if viewer else 'plain')
+    figures['browser_cpu_percent'] = (100.0 * (browser1 - browser0) / (t1 - t0) if browser
+                                      else None)
+    return figures
+
+
+BROWSER_PROCESS = 'node'      # Playwright's driver process (chromium runs under it)
+
+
+def open_page(log_path: Path, step):
+    """The viewer's page (its address from the launch's log) open in a headless chromium."""
+    from tactile_arm.cli.browser import BrowserPage, viewer_url
+    deadline = time.monotonic() + STARTUP_TIMEOUT_S
+    url = None
+    while url is None:
+        url = viewer_url(log_path.read_text(errors='replace'))
+        if url is None:
+            if time.monotonic() > deadline:
+                raise RuntimeError('the viewer did not say its address')
+            step(0.2)
+    return BrowserPage(url)
 
 
 def summarise(workload: Workload, seen: Observed, slices, t0: float, t1: float,
@@ -508,8 +549,8 @@ def _fmt(value: Any, spec: str = '.1f') -> str:
 
 
 def print_figures(runs: List[Dict[str, Any]]) -> None:
-    heads = ['without recorder' if not r['record'] else 'with recorder' for r in runs]
-    width = 18
+    heads = [r['label'] for r in runs]
+    width = max(18, max(len(h) for h in heads) + 2)
     print(f'\n{"":34s}' + ''.join(f'{h:>{width}s}' for h in heads))
 
     def row(label: str, values: List[str]) -> None:
@@ -522,6 +563,8 @@ def print_figures(runs: List[Dict[str, Any]]) -> None:
     row('CPU % graph while pressing', [_fmt(r['cpu_percent_graph_pressing']) for r in runs])
     row('  (s of the window pressing)', [_fmt(r['pressing_s']) for r in runs])
     row('CPU % this observer', [_fmt(r['observer_cpu_percent']) for r in runs])
+    if any(r.get('browser_cpu_percent') is not None for r in runs):
+        row('CPU % browser (chromium)', [_fmt(r.get('browser_cpu_percent')) for r in runs])
     row('driver real-time factor', [_fmt(r['driver']['real_time_factor'], '.4f') for r in runs])
     row('driver steps', [_fmt(r['driver']['steps'], '.0f') for r in runs])
     row('driver late steps %', [_fmt(r['driver'].get('late_steps_percent'), '.3f')
@@ -555,12 +598,17 @@ def bench_graph(args) -> int:
     workload = WORKLOADS[args.scenario]
     tmp = Path(tempfile.mkdtemp(prefix='tactile_arm_bench_graph_'))
     runs = []
+    variants = [(False, False)] + ([(True, False)] if args.record else []) \
+        + ([(False, True)] if args.viewer or args.browser else [])
     try:
-        for record in ([False, True] if args.record else [False]):
-            print(f'bench graph {args.scenario}: {"with" if record else "without"} a recorder, '
-                  f'{args.duration:g} s window ...', flush=True)
+        for record, viewer in variants:
+            label = 'a recorder' if record else 'the viewer' if viewer else 'nothing more'
+            if viewer and args.browser:
+                label += ' and a browser on its page'
+            print(f'bench graph {args.scenario}: with {label}, {args.duration:g} s window ...',
+                  flush=True)
             runs.append(run_once(workload, args.duration, record, args.set, args.arg, tmp,
-                                 args.compose))
+                                 args.compose, viewer=viewer, browser=viewer and args.browser))
     except RuntimeError as exc:
         print(f'tactile-arm bench graph: {exc}', file=sys.stderr)
         return 1

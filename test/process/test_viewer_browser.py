@@ -17,7 +17,6 @@ is `tactile-arm bench graph --viewer` (docs/viewer.md).
 
 import os
 import re
-import shutil
 import time
 from typing import List
 from urllib.parse import urlparse
@@ -28,6 +27,7 @@ import pytest
 from playwright.sync_api import sync_playwright
 
 from conftest import tactile_arm_cmd
+from tactile_arm.cli.browser import CHROMIUM_ARGS, chromium_path, viewer_url
 
 pytestmark = pytest.mark.process
 SLOW = ['use_sim_time:=true', '--set', 'arm_driver.real_time_factor=0.25']
@@ -36,16 +36,6 @@ SLOW = ['use_sim_time:=true', '--set', 'arm_driver.real_time_factor=0.25']
 PRESS = ('type: segments\nname: press_and_hold\nafter: hold\nsegments:\n'
          '  - {duration: 0.4, velocity: [0.2, 0, 0, 0, 0, 0]}\n'
          '  - {duration: .inf, velocity: [0, 0, 0, 0, 0, 0]}\n')
-URL = re.compile(r'viewer of ur5e_taclink at (http://[0-9.]+:[0-9]+)')
-CHROMIUM_ARGS = ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
-                 '--ignore-gpu-blocklist']
-
-
-def chromium() -> str:
-    path = shutil.which('chromium') or shutil.which('chromium-browser')
-    assert path, ('chromium is missing: scripts/bootstrap test installs it '
-                  '(apt-get install chromium)')
-    return path
 
 
 def magenta(image: np.ndarray) -> int:
@@ -115,13 +105,13 @@ def test_the_page_draws_the_arm_and_the_contact_arrow_comes_and_goes(procs, tmp_
     url = None
     while url is None and time.monotonic() < end:
         assert launch.poll() is None, procs.log(launch)[-3000:]
-        found = URL.search(procs.log(launch))
-        url = found.group(1) if found else None
+        url = viewer_url(procs.log(launch))
         time.sleep(0.2)
     assert url, procs.log(launch)[-3000:]
 
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=chromium(), args=CHROMIUM_ARGS)
+        browser = pw.chromium.launch(executable_path=chromium_path(),
+                                     args=list(CHROMIUM_ARGS))
         try:
             view = Page(browser.new_page(viewport={'width': 960, 'height': 600}), url)
             view.page.goto(url, wait_until='load', timeout=60_000)
