@@ -35,6 +35,7 @@ class Arm:
         self.q = None
         self.qd = None
         self.t = None
+        self.track = []             # (stamp, q1) of every joint state
         self.commands = []          # (monotonic time, qd_c) of /teleop/joint_velocity
         self.diags = {}
         probe.node.create_subscription(JointState, '/joint_states', self.on_state, 100)
@@ -46,6 +47,7 @@ class Arm:
     def on_state(self, msg):
         self.q, self.qd = np.array(msg.position), np.array(msg.velocity)
         self.t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self.track.append((self.t, float(msg.position[0])))
 
     def on_diag(self, msg):
         for st in msg.status:
@@ -97,7 +99,13 @@ def test_the_arm_follows_a_master_arm_at_0p2_rad_s_and_stops_when_it_goes_silent
         # measured idle: p95 1.6-2.7 mrad; a loaded CI machine once gave 31 mrad (the probe's
         # own lag in this time base): the bound is what a user would call following
         assert errors.size > 100 and errors.mean() < 0.02 and np.percentile(errors, 95) < 0.05
-        assert arm.qd[0] == pytest.approx(-0.2, abs=0.03)
+        # the arm's speed over the last 1.5 s of the motion (a line through its positions): an
+        # instant's velocity can be twice the master's while it catches up after a stall of a
+        # loaded machine (-0.405 rad/s once in CI, with the tracking error within its bound)
+        moving = np.array([(t, q) for t, q in arm.track if arm.t - 1.5 <= t <= arm.t])
+        speed = np.polyfit(moving[:, 0] - moving[0, 0], moving[:, 1], 1)[0]
+        print(f'the arm over the last 1.5 s: {speed:+.4f} rad/s ({len(moving)} states)')
+        assert len(moving) > 100 and speed == pytest.approx(-0.2, abs=0.03)
         # the master goes silent: zero velocity after input_timeout_s (0.1 s), counted
         assert probe.spin_until(lambda: arm.commands[-1][1] == [0.0] * 6, 5.0)
         print(f'master silent: zero command {1e3 * (arm.commands[-1][0] - silent):.0f} ms after '
@@ -136,7 +144,13 @@ def test_a_joy_stream_jogs_the_arm_and_releasing_the_deadman_stops_it_within_a_p
                 probe.spin_for(0.02)                   # 50 Hz, as joy's autorepeat
         send(0.5, True, 1.5)                           # left stick: joint 1 at -0.2 rad/s
         assert arm.commands[-1][1][0] == pytest.approx(-0.2)
-        assert arm.qd[0] == pytest.approx(-0.2, abs=0.03)
+        # the arm's speed over the last 1.5 s of the motion (a line through its positions): an
+        # instant's velocity can be twice the master's while it catches up after a stall of a
+        # loaded machine (-0.405 rad/s once in CI, with the tracking error within its bound)
+        moving = np.array([(t, q) for t, q in arm.track if arm.t - 1.5 <= t <= arm.t])
+        speed = np.polyfit(moving[:, 0] - moving[0, 0], moving[:, 1], 1)[0]
+        print(f'the arm over the last 1.5 s: {speed:+.4f} rad/s ({len(moving)} states)')
+        assert len(moving) > 100 and speed == pytest.approx(-0.2, abs=0.03)
         pad.publish(Joy(axes=[0.5, 0.0, 0.0, 0.0, 0.0], buttons=[0, 0, 0, 0, 0, 0]))
         released = time.monotonic()
         assert probe.spin_until(lambda: arm.commands[-1][1] == [0.0] * 6, 2.0)

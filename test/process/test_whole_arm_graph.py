@@ -3,8 +3,9 @@
 The graph: ``tactile-arm launch whole_arm_collision teleop:=true`` (arm_driver with the
 ``whole_arm_4dof_obstacle`` post, taxel_skin, torque_sensors, force_estimator on the taxel
 path, admittance_controller with ``config/admittance_controller_whole_arm.yaml``, teleop; six
-processes over Fast DDS), the driver at real-time factor 0.25 so that they keep up on two cores
-(every node runs in sim time). The driver starts at the batch's start pose of the same seed
+processes over Fast DDS), the driver at real-time factor 0.1 so that they keep up on two cores
+(every node runs in sim time): at 0.25x, on a slow hour of the CI machine, the commands came late
+enough in sim time that the peak force was 3.72 N against the batch's 2.65 N. The driver starts at the batch's start pose of the same seed
 (``start_positions``: J1 0.02 rad plus the seeded shift before the touch); teleop holds still
 until the observer sees every stream, then its ``profile_file`` is set to the upper-arm
 condition (J1 at 0.2 rad/s into the post). The batch:
@@ -21,7 +22,7 @@ batch trial ended in a protective stop. Tolerances against the batch means:
 - reactive time within 12 ms: one 10 ms skin frame (the graph's operator starts at an
   arbitrary phase of the driver's 100 Hz skin frames, so the touch falls anywhere in a frame;
   the batch's seeds shift the start by up to one frame of travel) plus one 2 ms controller
-  period (the graph's DDS hops, about 0.5 ms wall each, are 0.1-0.2 ms of sim time at 0.25x,
+  period (the graph's DDS hops, about 0.5 ms wall each, are 0.05 ms of sim time at 0.1x,
   but a message can miss a 500 Hz control step);
 - peak force within 20 %: across the batch's seeds it grows with the reactive time by about
   0.03 N/ms (2.55 N at 4 ms, 2.74 N at 10 ms), so 12 ms more is about 14 % of 2.65 N;
@@ -52,7 +53,7 @@ def test_whole_arm_upper_arm_0p2_graph_backs_off_and_agrees_with_batch(ros_env):
     q0 = trial_start_positions(base)                     # seed 0's start pose
     graph = run_whole_arm_graph_trial(WholeArmGraphConfig(
         contact_link='upper_arm', speed=0.2, start_positions=tuple(float(v) for v in q0),
-        real_time_factor=0.25, sim_duration=0.8))
+        real_time_factor=0.1, sim_duration=0.8))
     g, log = graph.metrics, graph.launch_log[-3000:]
     assert g.collided and g.reacted and g.recovered, (g.reason, log)
     assert graph.counts['protective_stop'] == 0, log
