@@ -5,8 +5,9 @@ The graph: ``tactile-arm launch whole_arm_collision teleop:=true`` (arm_driver w
 path, admittance_controller with ``config/admittance_controller_whole_arm.yaml``, teleop; six
 processes over Fast DDS), the driver at real-time factor 0.1 so that they keep up on two cores
 (every node runs in sim time): at 0.25x, on a slow hour of the CI machine, the commands came late
-enough in sim time that the peak force was 3.72 N against the batch's 2.65 N. The driver starts at the batch's start pose of the same seed
-(``start_positions``: J1 0.02 rad plus the seeded shift before the touch); teleop holds still
+enough in sim time that the peak force was 3.72 N against the batch's 2.65 N. The driver starts
+at the batch's start pose of the same seed (``start_positions``: J1 0.02 rad plus the seeded
+shift before the touch); teleop holds still
 until the observer sees every stream, then its ``profile_file`` is set to the upper-arm
 condition (J1 at 0.2 rad/s into the post). The batch:
 ``tactile_arm.experiments.whole_arm_collision.run_whole_arm_trial``, the same modules in one
