@@ -1,6 +1,10 @@
 """Issue 11, item 11, as a user met it: the launched TacLink graph, joint 1 driven away from the
 gauge at pi rad/s and stopped, touching nothing. Before the fix the controller engaged
-(pass_through -> reactive, f_c 0.326 N): the skin's own inertia read as an indentation."""
+(pass_through -> reactive, f_c 0.326 N): the skin's own inertia read as an indentation.
+
+The graph runs in sim time at 0.25x: at real time, on a slow hour of the CI machine, the
+estimates came late while the arm turned at pi rad/s and the controller's fail-safe held it
+(the watchdog, not a contact). The sim's dynamics are the same at any pace."""
 
 import math
 
@@ -16,10 +20,13 @@ from tactile_arm.ros.qos import LATCHED
 
 pytestmark = pytest.mark.process
 UP = 60.0
+SLOW = 4.0                  # wall s per sim s: the driver at real-time factor 0.25
 
 
 def test_turning_joint_1_at_pi_rad_s_and_stopping_is_no_contact(procs):
-    launch = procs.start(tactile_arm_cmd() + ['launch', 'ur5e_taclink'], name='launch')
+    launch = procs.start(tactile_arm_cmd() + ['launch', 'ur5e_taclink', 'use_sim_time:=true',
+                                              '--set', f'arm_driver.real_time_factor={1 / SLOW}'],
+                         name='launch')
     modes, forces, speeds, inertial = [], [], [0.0], [0.0]
 
     def on_diagnostics(msg):
@@ -43,15 +50,15 @@ def test_turning_joint_1_at_pi_rad_s_and_stopping_is_no_contact(procs):
         assert probe.spin_until(lambda: modes and modes[-1] in ('pass_through', 'hold')
                                 and len(forces) > 50, UP), procs.log(launch)
 
-        def drive(speed, seconds):
-            for _ in range(int(seconds * 100)):
+        def drive(speed, seconds):          # sim seconds, the command at 100 Hz of wall time
+            for _ in range(int(seconds * SLOW * 100)):
                 teleop.publish(Float64MultiArray(data=[speed, 0.0, 0.0, 0.0, 0.0, 0.0]))
                 probe.spin_for(0.01)
 
         before = len(forces)
         drive(-math.pi, 1.2)                    # from rest to pi rad/s, away from the gauge
         drive(0.0, 1.0)                         # and stopped
-        probe.spin_for(1.5)                     # the estimator's diagnostics of the stop
+        probe.spin_for(1.5 * SLOW)              # the estimator's diagnostics of the stop
     assert launch.poll() is None, procs.log(launch)
     assert max(speeds) > 3.0, max(speeds)       # the arm did turn at (nearly) pi rad/s
     assert len(forces) - before > 100           # estimates all along
