@@ -1,20 +1,25 @@
-"""Parameters of the ``scene`` node (specs with ranges); pure, no rclpy."""
+"""Parameters of the ``scene`` and ``viewer`` nodes (specs with ranges); pure, no rclpy."""
 
 from tactile_arm.params import ParamSpec
 
+# what both views draw, and how often they report: one spec each, for both nodes
+SCENARIO = ParamSpec('scenario', 'ur5e_taclink',
+                     'The driver\'s scenario: its MJCF (for the link) and its joints are drawn',
+                     choices=('ur5e_taclink', 'whole_arm_4dof', 'whole_arm_4dof_obstacle'),
+                     read_only=True)
+LINK = ParamSpec('link', 'soft', 'soft (the TacLink) or stiff (the acrylic pipe), as the '
+                 'driver\'s', choices=('soft', 'stiff'), read_only=True)
+DIAGNOSTICS_PERIOD = ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics (wall s)',
+                               min_value=0.1, max_value=10.0, read_only=True)
+
 SCENE_PARAMS = (
-    ParamSpec('scenario', 'ur5e_taclink',
-              'The driver\'s scenario: its MJCF (for the link) and its joints are drawn',
-              choices=('ur5e_taclink', 'whole_arm_4dof', 'whole_arm_4dof_obstacle'),
-              read_only=True),
-    ParamSpec('link', 'soft', 'soft (the TacLink) or stiff (the acrylic pipe), as the driver\'s',
-              choices=('soft', 'stiff'), read_only=True),
+    SCENARIO,
+    LINK,
     ParamSpec('rate_hz', 10.0, 'Rate of /scene/markers (wall clock)', min_value=1.0,
               max_value=100.0, read_only=True),
     ParamSpec('force_scale_m_per_N', 0.1, 'Length of the force arrows per newton (m/N)',
               min_value=0.001, max_value=10.0),
-    ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics (wall s)',
-              min_value=0.1, max_value=10.0, read_only=True),
+    DIAGNOSTICS_PERIOD,
 )
 
 
@@ -29,12 +34,8 @@ def scene_of(values):
 
 
 VIEWER_PARAMS = (
-    ParamSpec('scenario', 'ur5e_taclink',
-              'The driver\'s scenario: its MJCF (for the link) and its joints are drawn',
-              choices=('ur5e_taclink', 'whole_arm_4dof', 'whole_arm_4dof_obstacle'),
-              read_only=True),
-    ParamSpec('link', 'soft', 'soft (the TacLink) or stiff (the acrylic pipe), as the driver\'s',
-              choices=('soft', 'stiff'), read_only=True),
+    SCENARIO,
+    LINK,
     ParamSpec('host', '127.0.0.1', 'Address the web page is served on (0.0.0.0: every '
               'interface; the page has no authentication, keep it to a trusted network)',
               read_only=True),
@@ -54,8 +55,7 @@ VIEWER_PARAMS = (
               read_only=True),
     ParamSpec('force_scale_m_per_N', 0.2, 'Length of the force arrows per newton (m/N)',
               min_value=0.001, max_value=10.0),
-    ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics (wall s)',
-              min_value=0.1, max_value=10.0, read_only=True),
+    DIAGNOSTICS_PERIOD,
 )
 
 
