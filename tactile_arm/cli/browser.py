@@ -8,7 +8,7 @@ software (SwiftShader), which is what these flags allow.
 
 import re
 import shutil
-from typing import Optional
+from typing import Any, Callable, Optional
 
 CHROMIUM_ARGS = ('--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
                  '--ignore-gpu-blocklist')
@@ -34,7 +34,10 @@ class BrowserPage:
     """One headless chromium with the page at ``url`` open, until :meth:`close`."""
 
     def __init__(self, url: str, width: int = 960, height: int = 600,
-                 timeout_s: float = 120.0) -> None:
+                 timeout_s: float = 120.0, route: Optional[Callable[[Any], None]] = None
+                 ) -> None:
+        """``route``, when given, sees every request the page makes (Playwright's
+        ``page.route('**/*', route)``), from the first one on."""
         try:
             from playwright.sync_api import sync_playwright
         except ImportError as exc:
@@ -45,6 +48,8 @@ class BrowserPage:
             self.browser = self._pw.chromium.launch(executable_path=chromium_path(),
                                                     args=list(CHROMIUM_ARGS))
             self.page = self.browser.new_page(viewport={'width': width, 'height': height})
+            if route is not None:
+                self.page.route('**/*', route)
             self.page.goto(url, wait_until='load', timeout=1e3 * timeout_s)
             self.page.wait_for_selector('canvas[data-engine]', timeout=1e3 * timeout_s)
         except Exception:

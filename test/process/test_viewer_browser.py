@@ -24,16 +24,18 @@ from urllib.parse import urlparse
 import cv2
 import numpy as np
 import pytest
-from playwright.sync_api import sync_playwright
 
 from conftest import tactile_arm_cmd
-from tactile_arm.cli.browser import CHROMIUM_ARGS, chromium_path, viewer_url
+from tactile_arm.cli.browser import BrowserPage, viewer_url
 
 pytestmark = pytest.mark.process
 SLOW = ['use_sim_time:=true', '--set', 'arm_driver.real_time_factor=0.25']
+# still for 1 s first (4 s of wall time: the teleop's first commands are lost until the
+# controller's subscription matches, and a press cut short never reached the gauge); then
 # joint 1 toward the gauge: the first touch after 0.06 rad (mjcf_gen.FIXTURE_OFFSET_RAD), then
 # 0.02 rad more (10 mm into the skin at the 0.5 m lever arm), held
 PRESS = ('type: segments\nname: press_and_hold\nafter: hold\nsegments:\n'
+         '  - {duration: 1.0, velocity: [0, 0, 0, 0, 0, 0]}\n'
          '  - {duration: 0.4, velocity: [0.2, 0, 0, 0, 0, 0]}\n'
          '  - {duration: .inf, velocity: [0, 0, 0, 0, 0, 0]}\n')
 
@@ -58,8 +60,10 @@ def arm_grey_blue(image: np.ndarray) -> int:
 
 
 class Page:
-    def __init__(self, page, url: str) -> None:
-        self.page, self.url = page, url
+    """The viewer's page in a headless chromium, every request it makes recorded and any that
+    leaves the machine refused (``external``)."""
+
+    def __init__(self, url: str) -> None:
         self.external: List[str] = []
         host = urlparse(url).netloc
 
@@ -70,7 +74,8 @@ class Page:
             else:
                 self.external.append(r.request.url)
                 r.abort()
-        page.route('**/*', route)
+        self.browser = BrowserPage(url, route=route, timeout_s=60.0)
+        self.page = self.browser.page
 
     def shot(self) -> np.ndarray:
         # a page screenshot clipped to the 3D view: it does not wait for the element to be
@@ -109,54 +114,49 @@ def test_the_page_draws_the_arm_and_the_contact_arrow_comes_and_goes(procs, tmp_
         time.sleep(0.2)
     assert url, procs.log(launch)[-3000:]
 
-    with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=chromium_path(),
-                                     args=list(CHROMIUM_ARGS))
-        try:
-            view = Page(browser.new_page(viewport={'width': 960, 'height': 600}), url)
-            view.page.goto(url, wait_until='load', timeout=60_000)
-            view.page.wait_for_selector('canvas', timeout=60_000)
-            view.page.wait_for_function(
-                "document.body.innerText.includes('controller: pass_through')",
-                timeout=60_000)
-            # the arm and the gauge are drawn; no contact arrow at rest
-            rest = view.wait(lambda im: fixture_orange(im) > 200 and arm_grey_blue(im) > 2000,
-                             30.0, 'the arm and the gauge on the page')
-            assert magenta(rest) == 0
-            figures = [f'at rest: arm {arm_grey_blue(rest)} px, gauge {fixture_orange(rest)} px']
+    view = Page(url)              # the page loaded, its 3D view there
+    try:
+        view.page.wait_for_function(
+            "document.body.innerText.includes('controller: pass_through')",
+            timeout=60_000)
+        # the arm and the gauge are drawn; no contact arrow at rest
+        rest = view.wait(lambda im: fixture_orange(im) > 200 and arm_grey_blue(im) > 2000,
+                         30.0, 'the arm and the gauge on the page')
+        assert magenta(rest) == 0
+        figures = [f'at rest: arm {arm_grey_blue(rest)} px, gauge {fixture_orange(rest)} px']
 
-            # the operator presses the TacLink into the gauge and holds it there (strategy none:
-            # the operator's command passes, as when the reaction is off): the arrow appears
-            press = tmp_path / 'press.yaml'
-            press.write_text(PRESS)
-            teleop = procs.start(tactile_arm_cmd() + [
-                'run', 'teleop', '--ros-args', '-p', f'profile_file:={press}', '-p',
-                'use_sim_time:=true'], name='teleop')
-            contact = view.wait(lambda im: magenta(im) > 40, 120.0, 'the contact arrow')
-            figures.append(f'in contact: arrow {magenta(contact)} px')
-            keep = os.environ.get('TACTILE_ARM_VIEWER_SCREENSHOT')
-            if keep:
-                close = view.page.locator('.mantine-Notification-closeButton')
-                if close.count():                   # "software WebGL" (no GPU here)
-                    close.first.click()
-                time.sleep(3.0)
-                view.page.screenshot(path=keep)
-            assert not re.search(r'f_c: 0\.000 N', view.text()), view.text()[:300]
-            procs.stop(teleop)
-            away = tmp_path / 'away.yaml'
-            away.write_text('type: constant_speed\nname: away\nn_joints: 6\njoint: 0\n'
-                            'speed: -0.2\nstart_time: 0.0\nramp: 0.0\nduration: .inf\n')
-            procs.start(tactile_arm_cmd() + ['run', 'teleop', '--ros-args', '-p',
-                                             f'profile_file:={away}', '-p',
-                                             'use_sim_time:=true'], name='teleop_away')
-            # the arm leaves the gauge: the arrow goes and stays gone
-            view.wait(lambda im: magenta(im) == 0, 60.0, 'the contact arrow gone')
-            time.sleep(1.0)
-            after = view.shot()
-            figures.append(f'after: arrow {magenta(after)} px, arm {arm_grey_blue(after)} px')
-            print('; '.join(figures))
-            assert magenta(after) == 0 and arm_grey_blue(after) > 2000
-            assert view.external == [], view.external
-        finally:
-            browser.close()
+        # the operator presses the TacLink into the gauge and holds it there (strategy none:
+        # the operator's command passes, as when the reaction is off): the arrow appears
+        press = tmp_path / 'press.yaml'
+        press.write_text(PRESS)
+        teleop = procs.start(tactile_arm_cmd() + [
+            'run', 'teleop', '--ros-args', '-p', f'profile_file:={press}', '-p',
+            'use_sim_time:=true'], name='teleop')
+        contact = view.wait(lambda im: magenta(im) > 40, 120.0, 'the contact arrow')
+        figures.append(f'in contact: arrow {magenta(contact)} px')
+        keep = os.environ.get('TACTILE_ARM_VIEWER_SCREENSHOT')
+        if keep:
+            close = view.page.locator('.mantine-Notification-closeButton')
+            if close.count():                   # "software WebGL" (no GPU here)
+                close.first.click()
+            time.sleep(3.0)
+            view.page.screenshot(path=keep)
+        assert not re.search(r'f_c: 0\.000 N', view.text()), view.text()[:300]
+        procs.stop(teleop)
+        away = tmp_path / 'away.yaml'
+        away.write_text('type: constant_speed\nname: away\nn_joints: 6\njoint: 0\n'
+                        'speed: -0.2\nstart_time: 0.0\nramp: 0.0\nduration: .inf\n')
+        procs.start(tactile_arm_cmd() + ['run', 'teleop', '--ros-args', '-p',
+                                         f'profile_file:={away}', '-p',
+                                         'use_sim_time:=true'], name='teleop_away')
+        # the arm leaves the gauge: the arrow goes and stays gone
+        view.wait(lambda im: magenta(im) == 0, 60.0, 'the contact arrow gone')
+        time.sleep(1.0)
+        after = view.shot()
+        figures.append(f'after: arrow {magenta(after)} px, arm {arm_grey_blue(after)} px')
+        print('; '.join(figures))
+        assert magenta(after) == 0 and arm_grey_blue(after) > 2000
+        assert view.external == [], view.external
+    finally:
+        view.browser.close()
     assert launch.poll() is None, procs.log(launch)[-3000:]
