@@ -39,6 +39,9 @@ admittance_controller:
     max_estimate_force_N: 150.0     # [0.01, 1e5] N; the taxel skin: above the driver's 100 N protective stop
     max_point_outside_m: 0.01       # [0.0005, 10] m outside the arm at rest
     max_point_inside_m: 0.03        # [0.0005, 10] m inside (the skin pressed in)
+    max_pull_ratio: 0.0             # [-1, 1] F.n/|F| along the outward normal at x_c: refused beyond (a contact pushes)
+    max_observer_disagreement_Nm: 1.0  # [0, 1000] N m |tau_c - r| on a driven joint (the torque sensors); 0: off
+    observer_check_s: 0.1           # [0, 10] s the two may disagree before the hold
     safe_speed_m_s: 0.25            # [0.001, 10] the reaction at x_c (ISO 10218-1)
     joint_states_per_command: 1     # a command per 500 Hz joint state (the batch: 500 Hz)
     operator_timeout_s: 0.03

@@ -21,7 +21,9 @@ rest position, so the model is the arm with an undeformed skin.
   The soft model's skin nodes are held at rest here, so their own motion is not in the model.
 """
 
+from pathlib import Path
 from typing import Optional, Sequence, Tuple
+from xml.etree import ElementTree
 
 import mujoco
 import numpy as np
@@ -64,7 +66,8 @@ class ArmKinematics:
     """Kinematics and joint-space dynamics of the arm joints of one MJCF model."""
 
     def __init__(self, model: mujoco.MjModel, joints: Sequence[str],
-                 contact_body: str = DEFAULT_CONTACT_BODY) -> None:
+                 contact_body: str = DEFAULT_CONTACT_BODY,
+                 dynamics_model: Optional[mujoco.MjModel] = None) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
         self.joints = tuple(joints)
@@ -78,6 +81,7 @@ class ArmKinematics:
         self.dof_adr = model.jnt_dofadr[ids].copy()
         self.contact_body = contact_body
         self._candidates: list = []      # (body id, its collision geom ids) for 'auto'
+        self._cores: dict = {}           # body id -> its core segment (surface_normal)
         if contact_body == AUTO_CONTACT_BODY:
             for b in range(1, model.nbody):
                 geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == b
@@ -101,13 +105,19 @@ class ArmKinematics:
             [g for g in range(model.ngeom) if (model.geom_contype[g] or model.geom_conaffinity[g])
              and self._moved_by_arm(int(model.geom_bodyid[g]))], dtype=int)
         self.damping = model.dof_damping[self.dof_adr].copy()
+        self._dyn = None        # (model, data, qpos and dof addresses): dynamics() on it
+        if dynamics_model is not None:
+            ids = [mujoco.mj_name2id(dynamics_model, mujoco.mjtObj.mjOBJ_JOINT, name)
+                   for name in self.joints]
+            if min(ids) < 0:
+                raise ValueError('the dynamics model lacks an arm joint')
+            self._dyn = (dynamics_model, mujoco.MjData(dynamics_model),
+                         dynamics_model.jnt_qposadr[ids].copy(),
+                         dynamics_model.jnt_dofadr[ids].copy())
         self._jacp = np.zeros((3, model.nv))
         # (the q it was taken at, (body, x_c), J_c): the control step asks twice (Eq. 4, the
         # safe speed) at one q and point
         self._last_jacobian: Optional[Tuple[np.ndarray, tuple, np.ndarray]] = None
-        self._unit = np.zeros(model.nv)
-        self._column = np.zeros(model.nv)
-        self._rne = np.zeros(model.nv)
         mujoco.mj_resetData(model, self.data)
         self._q = np.full(self.n, np.nan)
         self.set_joint_positions(self.data.qpos[self.qpos_adr])
@@ -130,8 +140,10 @@ class ArmKinematics:
         if link not in spec.models:
             raise ValueError(f'scenario {scenario!r} has no link {link!r}; '
                              f'known: {", ".join(spec.models)}')
-        model = mujoco.MjModel.from_xml_path(str(model_path(spec.models[link])))
-        return cls(model, spec.joints, contact_body)
+        path = model_path(spec.models[link])
+        model = mujoco.MjModel.from_xml_path(str(path))
+        dynamics = arm_dynamics_model(path, spec.joints) if model.nv > len(spec.joints) else None
+        return cls(model, spec.joints, contact_body, dynamics)
 
     @property
     def n(self) -> int:
@@ -200,6 +212,69 @@ class ArmKinematics:
             best = min(best, point_geom_distance(self.model, self.data, int(geoms[i]), p))
         return float(best)
 
+    def _core_segment(self, body: int) -> Tuple[np.ndarray, np.ndarray]:
+        """The line segment a link is built around, in the body's frame: the principal axis of
+        its collision geoms (and of those of the bodies it carries on joints that are not arm
+        joints, the TacLink's skin nodes), from the geoms' centres and their capsule or
+        cylinder ends, spanning their projections onto it."""
+        cached = self._cores.get(body)
+        if cached is not None:
+            return cached
+        m = self.model
+        arm_dofs = set(self.dof_adr.tolist())
+        points = []
+        for g in range(m.ngeom):
+            if not (m.geom_contype[g] or m.geom_conaffinity[g]):
+                continue
+            b = int(m.geom_bodyid[g])
+            while b > 0 and b != body:                  # carried by body, arm joints apart?
+                dofs = range(m.body_dofadr[b], m.body_dofadr[b] + m.body_dofnum[b])
+                if arm_dofs & set(dofs):
+                    b = 0
+                    break
+                b = int(m.body_parentid[b])
+            if b != body:
+                continue
+            rot = self.data.xmat[body].reshape(3, 3)
+            centre = rot.T @ (self.data.geom_xpos[g] - self.data.xpos[body])
+            points.append(centre)
+            if int(m.geom_type[g]) in (int(mujoco.mjtGeom.mjGEOM_CAPSULE),
+                                       int(mujoco.mjtGeom.mjGEOM_CYLINDER)):
+                axis = rot.T @ self.data.geom_xmat[g].reshape(3, 3)[:, 2]
+                points += [centre + m.geom_size[g][1] * axis, centre - m.geom_size[g][1] * axis]
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        if not len(pts):
+            pts = np.zeros((1, 3))
+        mean = pts.mean(axis=0)
+        _, _, vt = np.linalg.svd(pts - mean, full_matrices=False)
+        direction = vt[0] if len(pts) > 1 else np.zeros(3)
+        s = (pts - mean) @ direction
+        core = (mean + s.min() * direction, mean + s.max() * direction)
+        self._cores[body] = core
+        return core
+
+    def surface_normal(self, q: Sequence[float], point: Sequence[float]) -> np.ndarray:
+        """The arm's outward surface normal (unit, world) at a contact point, for joint
+        positions q: away from the nearest point of the core segment (:meth:`_core_segment`)
+        of the body x_c is fixed to, the normal of a link shaped like a capsule or a barrel
+        around it. (The signed distance's gradient is no normal here: the TacLink's skin is a
+        shell of node spheres, with the gap to the bone outside every geom.) Zeros on the
+        core itself."""
+        self.set_joint_positions(q)
+        p = np.asarray(point, dtype=float).reshape(3)
+        body = self._body_at(p)
+        a, b = self._core_segment(body)
+        rot = self.data.xmat[body].reshape(3, 3)
+        local = rot.T @ (p - self.data.xpos[body])
+        ab = b - a
+        length2 = float(ab @ ab)
+        t = min(max(float((local - a) @ ab) / length2, 0.0), 1.0) if length2 > 0.0 else 0.0
+        out = local - (a + t * ab)
+        norm = float(np.linalg.norm(out))
+        if not norm > 1e-9:
+            return np.zeros(3)
+        return rot @ (out / norm)
+
     def contact_body_at(self, q: Sequence[float], point: Sequence[float]) -> str:
         """Name of the body the contact point x_c is taken as fixed to, for joint positions q."""
         self.set_joint_positions(q)
@@ -233,22 +308,62 @@ class ArmKinematics:
                  ) -> Tuple[np.ndarray, np.ndarray]:
         """(M(q) (n, n), bias(q, qd) (n,)) of the arm joints: M qdd + bias = tau_drive + tau_ext.
 
-        bias = c(q, qd) + g(q) + D qd (MuJoCo's ``qfrc_bias`` plus the joints' damping).
+        bias = c(q, qd) + g(q) + D qd (MuJoCo's ``qfrc_bias`` plus the joints' damping). On
+        the dynamics model when there is one (:func:`arm_dynamics_model`: every other joint
+        welded at rest, the same M and bias in a fraction of the time).
         """
-        m, d = self.model, self.data
         qd = np.asarray(qd, dtype=float).reshape(-1)
-        self.set_joint_positions(q)
+        if self._dyn is None:
+            m, d, dofs = self.model, self.data, self.dof_adr
+            self.set_joint_positions(q)
+        else:
+            m, d, qpos, dofs = self._dyn
+            d.qpos[qpos] = np.asarray(q, dtype=float).reshape(-1)
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
         mujoco.mj_crb(m, d)   # M in d.qM (armature included)
         n = self.n
         mass = np.empty((n, n))
-        for j, dof in enumerate(self.dof_adr):   # column j of the arm block of M
-            self._unit[:] = 0.0
-            self._unit[dof] = 1.0
-            mujoco.mj_mulM(m, d, self._column, self._unit)
-            mass[:, j] = self._column[self.dof_adr]
+        unit, column = np.zeros(m.nv), np.zeros(m.nv)
+        for j, dof in enumerate(dofs):   # column j of the arm block of M
+            unit[:] = 0.0
+            unit[dof] = 1.0
+            mujoco.mj_mulM(m, d, column, unit)
+            mass[:, j] = column[dofs]
         d.qvel[:] = 0.0
-        d.qvel[self.dof_adr] = qd
+        d.qvel[dofs] = qd
         mujoco.mj_comVel(m, d)
-        mujoco.mj_rne(m, d, 0, self._rne)   # c + g
-        bias = self._rne[self.dof_adr] + self.damping * qd
+        rne = np.zeros(m.nv)
+        mujoco.mj_rne(m, d, 0, rne)   # c + g
+        bias = rne[dofs] + self.damping * qd
         return mass, bias
+
+
+def arm_dynamics_model(path, joints: Sequence[str]) -> mujoco.MjModel:
+    """The MJCF at ``path`` with every joint but the arm's welded at its rest position (the
+    skin's nodes), and the tendons, equalities, actuators, sensors and keyframes that named
+    them gone, static bodies fused into their parents: the arm's M(q) and bias(q, qd) with the
+    skin at rest, as the full model gives them (ArmKinematics holds the other joints at rest).
+
+    The MJCF is pruned as XML before MuJoCo parses it: MjSpec.delete costs about 2 ms an
+    element on the soft UR5e (1128 pre-load tendons: 4 s to start the controller), the
+    pruned text 30 ms.
+    """
+    keep = set(joints)
+    root = ElementTree.parse(str(path)).getroot()
+    for section in ('tendon', 'equality', 'sensor', 'keyframe'):
+        for element in root.findall(section):
+            root.remove(element)
+    for actuators in root.findall('actuator'):
+        for actuator in list(actuators):
+            if actuator.get('joint') not in keep:
+                actuators.remove(actuator)
+    for world in root.findall('worldbody'):
+        for body in world.iter():
+            for joint in [c for c in body if c.tag in ('joint', 'freejoint')]:
+                if joint.get('name') not in keep:
+                    body.remove(joint)
+    spec = mujoco.MjSpec.from_string(ElementTree.tostring(root, encoding='unicode'))
+    spec.modelfiledir = str(Path(path).resolve().parent)     # relative assets as before
+    spec.compiler.fusestatic = True
+    return spec.compile()

@@ -28,11 +28,18 @@ Decisions:
   or ``default_period_s``, when there is none), at most ``max_step_s``. Time going backwards
   (the world was reset) restarts everything.
 - A non-finite joint state gives a zero command for that step (refused, counted).
+- **Trust nothing** (a plausible forgery must not press the arm into what it touches):
+  a contact force that pulls on the skin (its component along the arm's outward normal at x_c
+  above ``max_pull_ratio`` |F_c|) is refused, no sign of life; an input with two publishers
+  (:meth:`CollisionController.input_publishers`, from the node's graph) holds zero velocity
+  until one is gone; with ``max_observer_disagreement_Nm`` the tau-observer runs beside the
+  estimate, and tau_c (Eq. 4) and its residual r further apart than that on a driven joint for
+  ``observer_check_s`` hold zero velocity, with the reason.
 """
 
 from dataclasses import dataclass, field
 import math
-from typing import Optional, Sequence
+from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -44,8 +51,10 @@ from tactile_arm.control.momentum_observer import MomentumObserver, MomentumObse
 from tactile_arm.control.strategies import make_strategy, STRATEGY_NAMES
 
 CONTACT_SOURCES = ('estimate', 'observer')
+# inf: that check off (a batch's own model)
 UNBOUNDED_OK = ('max_estimate_force_N', 'max_point_outside_m', 'max_point_inside_m',
-                'safe_speed_m_s')          # inf: that check off (a batch's own model)
+                'safe_speed_m_s', 'max_observer_disagreement_Nm')
+NO_PULL_CHECK = 1.0      # max_pull_ratio at which nothing is refused (F_c . n <= |F_c| always)
 FAIL_SAFE = 'fail_safe'      # mode while the fail-safe holds the arm (silent estimate, moving)
 HOLD = 'hold'                # mode while no fresh estimate and the arm at rest: zero velocity
 WAITING = 'waiting'          # mode before the first joint state
@@ -70,8 +79,15 @@ class ControllerConfig:
     max_estimate_force_N: float = math.inf   # |F_c| beyond what the sensing can report
     max_point_outside_m: float = 0.01    # x_c beyond the arm's surface at rest
     max_point_inside_m: float = 0.03     # x_c deeper than the skin can be pressed in
+    max_pull_ratio: float = 0.0          # F_c . n / |F_c| at x_c (n: the outward normal): a
+    #                                      contact pushes; beyond this it pulls on the skin
     safe_speed_m_s: float = 0.25         # the reaction's speed at x_c (ISO 10218-1 reduced;
     #                                      the estimate's x_c: not for the tau-observer)
+    # the estimate against the tau-observer on the joint torques (inf: not checked): tau_c
+    # (Eq. 4) and the residual r further apart than this on a driven joint, for longer than
+    # observer_check_s, hold the arm
+    max_observer_disagreement_Nm: float = math.inf
+    observer_check_s: float = 0.1
 
     def __post_init__(self) -> None:
         if not isinstance(self.admittance, AdmittanceConfig):
@@ -84,13 +100,26 @@ class ControllerConfig:
         for name in ('observer_gain', 'observer_threshold', 'operator_timeout_s',
                      'torque_timeout_s', 'default_period_s', 'max_step_s', 'max_estimate_age_s',
                      'max_estimate_force_N', 'max_point_outside_m', 'max_point_inside_m',
-                     'safe_speed_m_s'):
+                     'safe_speed_m_s', 'max_observer_disagreement_Nm'):
             value = getattr(self, name)
             if not (value > 0.0 and (math.isfinite(value) or name in UNBOUNDED_OK)):
                 raise ValueError(f'{name} must be finite and > 0, got {value}')
-        if self.contact_source == 'observer' and not np.any(self.admittance.driven):
-            raise ValueError('contact_source observer detects on the driven joints (inertia '
-                             '> 0), but no joint has a virtual inertia')
+        if not (math.isfinite(self.observer_check_s) and self.observer_check_s >= 0.0):
+            raise ValueError(f'observer_check_s must be finite and >= 0, got '
+                             f'{self.observer_check_s}')
+        if not -1.0 <= self.max_pull_ratio <= NO_PULL_CHECK:
+            raise ValueError(f'max_pull_ratio must be in [-1, 1], got {self.max_pull_ratio}')
+        if self.observing and not np.any(self.admittance.driven):
+            raise ValueError('the tau-observer (contact_source observer, or the estimate\'s '
+                             'check max_observer_disagreement_Nm) works on the driven joints '
+                             '(inertia > 0), but no joint has a virtual inertia')
+
+    @property
+    def observing(self) -> bool:
+        """Whether the tau-observer runs: the contact source, or the estimate's check."""
+        return (self.contact_source == 'observer'
+                or (self.contact_source == 'estimate'
+                    and math.isfinite(self.max_observer_disagreement_Nm)))
 
     def observer_config(self) -> MomentumObserverConfig:
         """K_O on every joint; the threshold on the driven joints, the others ignored (inf)."""
@@ -130,6 +159,7 @@ class CollisionController:
         self.kinematics = kinematics
         self.n = kinematics.n
         self.observer = None
+        self._crowded: Dict[str, Tuple[int, Tuple[str, ...]]] = {}   # topic -> (count, who)
         self.configure(config)
 
     # -- configuration -----------------------------------------------------------------------
@@ -150,6 +180,8 @@ class CollisionController:
         self._observed = None
         self._t_observed: Optional[float] = None
         self._last_output: Optional[ControlOutput] = None
+        self._disagreeing_since: Optional[float] = None    # t the estimate left the observer
+        self.disagreement_Nm = 0.0      # max |tau_c - r| on the driven joints, last step
 
     def _reset_inputs(self) -> None:
         n = self.n
@@ -165,6 +197,7 @@ class CollisionController:
         self._point = np.zeros(3)
         self._point_ok = False
         self._off_surface_m = 0.0       # the distance of the last point refused off the surface
+        self._pull_ratio = 0.0          # F_c . n / |F_c| of the last force refused as a pull
         self._tau_sensor = np.zeros(n)
         self._t_torque: Optional[float] = None
         self._t_command: Optional[float] = None
@@ -203,6 +236,11 @@ class CollisionController:
         return self._off_surface_m
 
     @property
+    def last_pull_ratio(self) -> float:
+        """F_c . n / |F_c| of the last contact force refused as pulling on the skin."""
+        return self._pull_ratio
+
+    @property
     def torque_source(self) -> str:
         return self._torque_source
 
@@ -212,6 +250,25 @@ class CollisionController:
 
     def _now(self) -> float:
         return self._t if self._t is not None else 0.0
+
+    def input_publishers(self, topic: str, count: int, who: Sequence[str] = ()) -> bool:
+        """How many publishers an input the controller acts on has now (``who``: their names,
+        as far as the graph knows them); True when more than one. One stream from two sources
+        cannot be told apart message by message (a second driver, a second operator, a forger
+        beside the estimator): the node refuses that topic's messages and every command is
+        zero, the strategy frozen, until one of them is gone."""
+        if count > 1:
+            self._crowded[topic] = (int(count), tuple(who))
+            return True
+        self._crowded.pop(topic, None)
+        return False
+
+    def crowded_inputs(self) -> str:
+        """The inputs with more than one publisher, in words ('' when none)."""
+        return '; '.join(
+            f'{topic} has {count} publishers'
+            + (f' ({", ".join(who)})' if who else '')
+            for topic, (count, who) in sorted(self._crowded.items()))
 
     def operator_command(self, qd_c: Sequence[float]) -> Optional[str]:
         """The operator's qd_c, received now; None, or 'wrong_length' / 'non_finite'."""
@@ -247,15 +304,26 @@ class CollisionController:
         """F_c on the arm (world), received now (``wall``: the wall-clock time, see
         :mod:`.fail_safe`), measured at ``stamp`` (s; None: not checked); None, or why it is
         refused: 'non_finite', 'stale', 'future', 'no_joint_state', 'implausible_force'
-        (|F_c| above ``max_estimate_force_N``). A refused estimate is no sign of life."""
+        (|F_c| above ``max_estimate_force_N``), 'pulls_on_skin' (F_c points out of the arm's
+        surface at the latest good x_c: its component along the outward normal is more than
+        ``max_pull_ratio`` |F_c|; a contact can only push). A refused estimate is no sign of
+        life."""
         force = np.asarray(force, dtype=float).reshape(3)
         if not _finite(force):
             return 'non_finite'
         reason = self.estimate_refusal(stamp)
         if reason is not None:
             return reason
-        if float(np.linalg.norm(force)) > self.config.max_estimate_force_N:
+        magnitude = float(np.linalg.norm(force))
+        if magnitude > self.config.max_estimate_force_N:
             return 'implausible_force'
+        if magnitude > 0.0 and self.config.max_pull_ratio < NO_PULL_CHECK and self._point_ok:
+            # a contact pushes on the arm: F_c into the surface at x_c, never out of it
+            ratio = float(force @ self.kinematics.surface_normal(self._q, self._point))
+            ratio /= magnitude
+            if ratio > self.config.max_pull_ratio:
+                self._pull_ratio = ratio
+                return 'pulls_on_skin'
         self._force = force
         self.watchdog.heard(self._now(), wall)
         return None
@@ -309,7 +377,7 @@ class CollisionController:
             self._state_ok = False
             return 'non_finite'
         self._q, self._qd, self._state_ok = q, qd, True
-        if self.config.contact_source == 'observer' and (
+        if self.config.observing and (
                 self._t_observed is None or self._t > self._t_observed):   # not on a repeat
             reason = self._observe(q, qd, effort) or reason
         return reason
@@ -377,6 +445,10 @@ class CollisionController:
         if not self._state_ok:
             return ControllerStep(zero, Mode.REFUSED.value, zero, 0.0, self.strategy.engaged,
                                   None, 'non-finite joint state: holding zero velocity')
+        if self._crowded:
+            return ControllerStep(zero, Mode.REFUSED.value, zero, 0.0, self.strategy.engaged,
+                                  None, f'{self.crowded_inputs()}: holding zero velocity until '
+                                  'one is gone')
         qd_c = self.operator_velocity()
         if self.config.contact_source == 'estimate':
             last = self._last_output
@@ -384,9 +456,18 @@ class CollisionController:
             status = self.watchdog.check(t, self._qd, demand, wall)
             if status.hold:
                 mode = FAIL_SAFE if status.tripped else HOLD
+                if mode == HOLD and self.strategy.mode is Mode.STOPPED:
+                    # the control stop is latched and commands zero as the hold does: a
+                    # silent estimate while stopped (the arm at rest) stays 'stopped', so the
+                    # mode does not alternate stopped/hold as estimates come and go
+                    mode = Mode.STOPPED.value
                 return ControllerStep(zero, mode, zero, 0.0, self.strategy.engaged, status,
                                       status.message)
         contact = self._contact_input()
+        disagreement = self._observer_disagreement(t, contact)
+        if disagreement:
+            return ControllerStep(zero, Mode.REFUSED.value, zero, 0.0, self.strategy.engaged,
+                                  None, disagreement)
         out = self.strategy.update(self._q, self._qd, qd_c, contact, dt)
         self._last_output = out
         reason = out.reason
@@ -403,6 +484,32 @@ class CollisionController:
                       f'{self.config.observer_threshold:.3g} N m')
         return ControllerStep(qd_d, out.mode.value, out.external_torque,
                               out.contact_force, out.engaged, None, reason)
+
+    def _observer_disagreement(self, t: float, contact: ContactInput) -> str:
+        """Why the estimate is not trusted now, or '': its tau_c (Eq. 4) and the tau-observer's
+        residual r, an independent estimate of tau_ext from the joint torques, further apart
+        than ``max_observer_disagreement_Nm`` on a driven joint for ``observer_check_s``."""
+        cfg = self.config
+        if not (cfg.contact_source == 'estimate' and cfg.observing):
+            return ''
+        if self._observed is None:          # no residual yet (the observer's first sample)
+            self._disagreeing_since = None
+            return ''
+        r = self.observer.residual
+        gap = np.where(cfg.admittance.driven, np.abs(contact.external_torque - r), 0.0)
+        j = int(np.argmax(gap))
+        self.disagreement_Nm = float(gap[j])
+        if self.disagreement_Nm <= cfg.max_observer_disagreement_Nm:
+            self._disagreeing_since = None
+            return ''
+        if self._disagreeing_since is None:
+            self._disagreeing_since = t
+        if t - self._disagreeing_since < cfg.observer_check_s - 1e-9:
+            return ''
+        return (f'the contact estimate disagrees with the tau-observer on joint {j + 1}: tau_c '
+                f'= {contact.external_torque[j]:.3g} N m, r = {r[j]:.3g} N m (more than '
+                f'{cfg.max_observer_disagreement_Nm:g} N m apart for '
+                f'{t - self._disagreeing_since:.3f} s): holding zero velocity')
 
     def _safe_speed(self, qd_d: np.ndarray) -> tuple:
         """qd_d scaled so that x_c (the latest good contact point) moves at most

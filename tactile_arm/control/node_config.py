@@ -97,6 +97,22 @@ ADMITTANCE_CONTROLLER_PARAMS = (
     ParamSpec('max_point_inside_m', 0.03,
               'A contact point deeper than this inside the arm\'s surface (the skin pressed in) '
               'is refused', min_value=0.0005, max_value=10.0),
+    ParamSpec('max_pull_ratio', 0.0,
+              'A contact force pulls on the skin, which no contact can do, when its component '
+              'along the arm\'s outward surface normal at the contact point is more than this '
+              'fraction of |F|: refused and counted (0: any outward component; 1: not checked). '
+              'The estimates of the shipped skins lie at -0.71 or below (docs/control.md)',
+              min_value=-1.0, max_value=1.0),
+    ParamSpec('max_observer_disagreement_Nm', 0.0,
+              'The contact estimate against the tau-observer on the joint torques (an '
+              'independent estimate of tau_ext): tau_c = J_c^T F_c (Eq. 4) and the residual r '
+              'further apart than this on a driven joint, for observer_check_s, hold the arm at '
+              'zero velocity with the reason (0: not checked, no observer run)',
+              min_value=0.0, max_value=1000.0),
+    ParamSpec('observer_check_s', 0.1,
+              'How long the estimate and the tau-observer may disagree before the arm is held '
+              '(the estimate\'s latency and the observer\'s 1/K_O lag apart)',
+              min_value=0.0, max_value=10.0),
     ParamSpec('safe_speed_m_s', 0.25,
               'The reaction moves the contact point at most this fast (ISO 10218-1\'s reduced '
               'speed, 250 mm/s); the joints\' velocity_limit stays the bound of every command',
@@ -149,6 +165,11 @@ def controller_config(values: Mapping[str, Any]) -> ControllerConfig:
         max_estimate_force_N=values['max_estimate_force_N'],
         max_point_outside_m=values['max_point_outside_m'],
         max_point_inside_m=values['max_point_inside_m'],
+        max_pull_ratio=values['max_pull_ratio'],
+        max_observer_disagreement_Nm=(values['max_observer_disagreement_Nm']
+                                      if values['max_observer_disagreement_Nm'] > 0.0
+                                      else math.inf),
+        observer_check_s=values['observer_check_s'],
         safe_speed_m_s=values['safe_speed_m_s'])
 
 

@@ -62,9 +62,9 @@ CONTACT_FRAMES = ('', 'world')
 # refused contact estimates, counted (diagnostics key: without 'contact_')
 ESTIMATE_REFUSALS = tuple(
     [f'contact_{r}' for r in ('non_finite', 'wrong_frame', 'stale', 'future', 'no_joint_state',
-                              'implausible_force')]
+                              'implausible_force', 'pulls_on_skin', 'two_publishers')]
     + [f'contact_point_{r}' for r in ('non_finite', 'wrong_frame', 'stale', 'future',
-                                      'no_joint_state', 'off_surface')])
+                                      'no_joint_state', 'off_surface', 'two_publishers')])
 LATENCY_SAMPLES = 100_000         # sensing-to-command latencies kept for the percentiles
 STATES_WAITING_MAX = 100          # newer joint states looked at behind one (the SENSOR depth)
 BEHIND_STATES = 5                 # more waiting than this (10 ms at 500 Hz): a stall, skip them
@@ -120,6 +120,13 @@ class AdmittanceController(TactileNode):
         self.torque_poll = PolledSubscription(self, JointState, '/joint_torques', SENSOR,
                                               'joint_torques')
         self.clear_srv = self.create_service(Trigger, '~/clear', self.clear_callback)
+        # the inputs the controller acts on, by their resolved topic (remaps applied): each
+        # must have one publisher (input_publishers)
+        self._topics = {sub: sub.topic_name for sub in (
+            self.joint_state_sub, self.teleop_sub, self.wrench_sub, self.point_sub,
+            self.torque_poll.subscription)}
+        self._inputs = {topic: sub for sub, topic in self._topics.items()}
+        self._input_counts: Dict[str, int] = {}
         self.start_diagnostics(self.publish_diagnostics)
         self.publish_mode(WAITING)
         self.get_logger().info(
@@ -168,12 +175,15 @@ class AdmittanceController(TactileNode):
                         f'/joint_states refused: needs position and velocity of '
                         f'{", ".join(self.joint_names)}')
             return
+        if not self.one_publisher(self.joint_state_sub, 'joint_states'):
+            self.control_step((msg.sec, msg.nanosec))    # a zero command: nothing moves
+            return
         stamp = (msg.sec, msg.nanosec)
         repeated = stamp == self._last_stamp
         self._last_stamp = stamp
         self.counts['joint_states'] += 1
         effort = msg.effort[idx] if len(msg.effort) == n else None
-        if self.params['contact_source'] == 'observer':
+        if self.controller.config.observing:
             for torques in self.torque_poll.take(TORQUES_PER_STATE):
                 self.joint_torques_callback(torques)
         reason = self.controller.joint_state(raw_inputs.seconds(msg.sec, msg.nanosec),
@@ -206,14 +216,19 @@ class AdmittanceController(TactileNode):
                 raise   # a shutdown (Ctrl-C) mid-callback invalidates the publishers: quiet
 
     def teleop_callback(self, msg: Float64MultiArray) -> None:
+        if not self.one_publisher(self.teleop_sub, 'operator'):
+            return
         reason = self.controller.operator_command(msg.data)
         if reason is not None:
             then = ('operator command set to zero' if reason == 'non_finite'
-                    else 'previous command kept')
+                    else 'no sign of life: the previous command lapses after '
+                    'operator_timeout_s')
             self.reject(f'operator_{reason}', f'/teleop/joint_velocity: {reason} command '
                         f'refused (needs {len(self.joint_names)} finite values); {then}')
 
     def contact_wrench_callback(self, msg: WrenchStamped) -> None:
+        if not self.one_publisher(self.wrench_sub, 'contact'):
+            return
         if msg.header.frame_id not in CONTACT_FRAMES:
             self.reject('contact_wrong_frame', f'/contact/wrench in frame '
                         f'{msg.header.frame_id!r} refused: the controller needs "world"')
@@ -233,6 +248,8 @@ class AdmittanceController(TactileNode):
                                                        msg.header.stamp.nanosec)
 
     def contact_point_callback(self, msg: PointStamped) -> None:
+        if not self.one_publisher(self.point_sub, 'contact_point'):
+            return
         if msg.header.frame_id not in CONTACT_FRAMES:
             self.reject('contact_point_wrong_frame', f'/contact/point in frame '
                         f'{msg.header.frame_id!r} refused: the controller needs "world"')
@@ -257,6 +274,11 @@ class AdmittanceController(TactileNode):
             return (f'stamp {stamp:.3f} s is {abs((t or 0.0) - stamp):.3f} s '
                     f'{"before" if reason == "stale" else "after"} the latest joint state '
                     f'(max_estimate_age_s {p["max_estimate_age_s"]:g})')
+        if reason == 'pulls_on_skin':
+            return (f'it pulls on the skin: {self.controller.last_pull_ratio:.2f} of |F| = '
+                    f'{float(np.linalg.norm(force)):.3g} N points out of the arm\'s surface at '
+                    f'the contact point (a contact pushes; max_pull_ratio '
+                    f'{p["max_pull_ratio"]:g})')
         if reason == 'implausible_force':
             return (f'|F| = {float(np.linalg.norm(force)):.4g} N is beyond what the sensing can '
                     f'report (max_estimate_force_N {p["max_estimate_force_N"]:g})')
@@ -271,7 +293,9 @@ class AdmittanceController(TactileNode):
         return 'NaN or Inf'
 
     def joint_torques_callback(self, buffer: bytes) -> None:
-        """A /joint_torques reading, taken at a joint state (tau-observer only)."""
+        """A /joint_torques reading, taken at a joint state (while the tau-observer runs)."""
+        if not self.one_publisher(self.torque_poll.subscription, 'joint_torques'):
+            return
         msg = self.read_or_reject(self._joint_torque_reader.read, buffer,
                                   'joint_torques_malformed', '/joint_torques')
         if msg is None:
@@ -299,6 +323,53 @@ class AdmittanceController(TactileNode):
         self.get_logger().info(response.message)
         return response
 
+    # --- one publisher per input -------------------------------------------------------------
+    def one_publisher(self, subscription, key: str) -> bool:
+        """Whether an input has one publisher now (DDS's matched count, which includes a
+        writer before its first message arrives); if not, its message is refused under
+        ``<key>_two_publishers`` and the controller holds zero velocity."""
+        topic = self._topics[subscription]
+        count = subscription.get_publisher_count()
+        if count != self._input_counts.get(topic):
+            self.publishers_changed(topic, count)
+        if count <= 1:
+            return True
+        self.reject(f'{key}_two_publishers', f'{topic} refused: '
+                    f'{self.controller.crowded_inputs()}; holding zero velocity until one is '
+                    'gone')
+        return False
+
+    def publishers_changed(self, topic: str, count: int) -> None:
+        """A new publisher count of an input: tell the controller, with the publishers'
+        names as far as the graph knows them (a node's name and its endpoint's GID)."""
+        was = self._input_counts.get(topic, 0)
+        self._input_counts[topic] = count
+        who = self.publisher_names(topic) if count > 1 else ()
+        self.controller.input_publishers(topic, count, who)
+        if count > 1:
+            self.counts['inputs_crowded'] += 1
+            self.get_logger().error(f'{topic} has {count} publishers ({", ".join(who)}): '
+                                    'holding zero velocity until one is gone')
+            self.publish_diagnostics()
+        elif was > 1:
+            self.get_logger().warn(f'{topic} has {count} publisher again: the hold is over')
+            self.publish_diagnostics()
+
+    def publisher_names(self, topic: str) -> Tuple[str, ...]:
+        names = []
+        for info in self.get_publishers_info_by_topic(topic):
+            node = f'{info.node_namespace.rstrip("/")}/{info.node_name}'
+            gid = ''.join(f'{b:02x}' for b in bytes(info.endpoint_gid)[:16])
+            names.append(f'{node} [gid {gid}]')
+        return tuple(sorted(names))
+
+    def recheck_crowded(self) -> None:
+        """The crowded inputs asked again (one may have gone while its topic is silent)."""
+        for topic in [t for t, n in self._input_counts.items() if n > 1]:
+            count = self._inputs[topic].get_publisher_count()
+            if count != self._input_counts[topic]:
+                self.publishers_changed(topic, count)
+
     # --- the control step --------------------------------------------------------------------
     def _two_sources(self, now: float) -> bool:
         """A time reset now; True when they come TWO_SOURCES_RESETS or more within 1 s: two
@@ -322,6 +393,7 @@ class AdmittanceController(TactileNode):
                 'domain? holding zero velocity')
 
     def control_step(self, stamp: Tuple[int, int]) -> None:
+        self.recheck_crowded()
         step = self.controller.command(time.monotonic())
         if time.monotonic() < self._two_sources_until:     # two arms' states: no motion
             zero = np.zeros(len(self.joint_names))
@@ -397,6 +469,7 @@ class AdmittanceController(TactileNode):
         tau_c = step.external_torque if step is not None else [0.0]
         qd_d = step.joint_velocity if step is not None else [0.0]
         two_sources = time.monotonic() < self._two_sources_until
+        crowded = controller.crowded_inputs()
         age = watchdog.age(t)
         statuses = [
             diag.status('admittance_controller: control',
@@ -417,14 +490,20 @@ class AdmittanceController(TactileNode):
                          'received': counts['contact_estimates'],
                          **{k[len('contact_'):]: counts[k] for k in ESTIMATE_REFUSALS}}),
             diag.status('admittance_controller: inputs',
-                        diag.ERROR if two_sources else (diag.WARN if refused else diag.OK),
-                        self.two_sources_message() if two_sources else (
-                            f'{refused} refused inputs' if refused else 'ok'),
+                        diag.ERROR if two_sources or crowded else (
+                            diag.WARN if refused else diag.OK),
+                        (f'{crowded}: holding zero velocity' if crowded else
+                         self.two_sources_message() if two_sources else
+                         f'{refused} refused inputs' if refused else 'ok'),
                         {'joint_states': counts['joint_states'],
                          # newer states were waiting: stepped on the newest (behind)
                          'joint_states_passed_over': counts['joint_states_passed_over'],
                          'joint_states_time_resets': counts['joint_states_time_resets'],
                          'joint_states_two_sources': counts['joint_states_two_sources'],
+                         'joint_states_two_publishers': counts['joint_states_two_publishers'],
+                         'operator_two_publishers': counts['operator_two_publishers'],
+                         'joint_torques_two_publishers': counts['joint_torques_two_publishers'],
+                         'inputs_crowded': counts['inputs_crowded'],
                          'joint_states_refused': counts['joint_states_wrong_joints']
                          + counts['joint_states_non_finite'] + counts['joint_states_malformed'],
                          'operator_age_ms': (

@@ -213,6 +213,18 @@ def test_operator_silence_and_bad_inputs_never_move_the_arm(stiff_kinematics):
     assert ctl.contact_point([0.0, math.nan, 0.0]) == 'non_finite'
 
 
+def test_an_operator_command_of_the_wrong_length_is_no_sign_of_life(stiff_kinematics):
+    """Issue 24 item 4: 3 values for a 6-joint arm are refused, and they do not keep the
+    operator's previous command alive past operator_timeout_s."""
+    ctl = _controller(stiff_kinematics, operator_timeout_s=0.1)
+    assert _feed(ctl, 0.0).joint_velocity[0] == pytest.approx(0.2)
+    for t in (0.04, 0.08, 0.12, 0.16):
+        assert ctl.operator_command([0.2, 0.0, 0.0]) == 'wrong_length'
+        step = _feed(ctl, t, operator=None)
+    assert not np.any(step.joint_velocity) and ctl.operator_age() > 0.1
+    assert ctl.operator_silences == 1
+
+
 def _press_joint_1_back(ctl, kin, force_N: float):
     """The arm at zero moving toward the contact at 0.2 rad/s, and an estimate of
     ``force_N`` at a point of the link pushing joint 1 back; the command of that step, and the
@@ -374,3 +386,155 @@ def test_resuming_is_refused_while_the_contact_is_still_there(stiff_kinematics):
     ctl.joint_state(0.004, ZERO6, ZERO6, ZERO6)
     ctl.contact_estimate(0.3 * push)                  # below eps_c: the contact has gone
     assert ctl.clear() is None and not ctl.strategy.engaged
+
+
+# --- trust nothing: a pull, two publishers, the estimate against the tau-observer -----------
+
+def test_the_outward_normal_is_radial_on_the_taclink_and_on_the_whole_arms_links(
+        soft_kinematics):
+    kin = soft_kinematics
+    rng = np.random.default_rng(3)
+    kin.set_joint_positions(START)
+    axis_origin = kin.point_position([0.0, 0.0, 0.0])
+    for _ in range(50):                 # anywhere on or in the skin, over its whole length
+        phi, z, r = rng.uniform(0, 2 * np.pi), rng.uniform(0.0, 0.26), rng.uniform(0.03, 0.06)
+        radial = np.array([np.cos(phi), np.sin(phi), 0.0])
+        n = kin.surface_normal(START, kin.point_position(r * radial + [0.0, 0.0, z]))
+        np.testing.assert_allclose(n, kin.point_position(radial) - axis_origin, atol=1e-9)
+    arm = ArmKinematics.for_scenario('whole_arm_4dof', 'soft', 'auto')
+    q = np.array([0.3, 0.2, 0.1, 0.4])
+    arm.set_joint_positions(q)
+    for body in ('upper_arm', 'forearm'):
+        # a point beside the link's middle, 5 cm out along the body's x axis
+        out = arm.point_position([0.05, 0.0, -0.14], body) - arm.point_position(
+            [0.0, 0.0, -0.14], body)
+        n = arm.surface_normal(q, arm.point_position([0.05, 0.0, -0.14], body))
+        np.testing.assert_allclose(n, out / np.linalg.norm(out), atol=1e-9)
+
+
+def test_a_force_that_pulls_on_the_skin_is_refused_and_is_no_sign_of_life(soft_kinematics):
+    q, point, force = _at_the_gauge(soft_kinematics)
+    inward = force / np.linalg.norm(force)
+    n = soft_kinematics.surface_normal(q, point)
+    assert float(inward @ n) < -0.9                     # the gauge pushes into the skin
+    tangent = np.cross(n, [0.0, 0.0, 1.0])
+    tangent /= np.linalg.norm(tangent)
+    ctl = _controller(soft_kinematics)
+    ctl.joint_state(0.0, q, ZERO6, ZERO6)
+    assert ctl.contact_estimate(-1.5 * inward) is None     # no point yet: nothing to judge by
+    assert ctl.contact_point(point) is None
+    assert ctl.contact_estimate(1.5 * inward) is None
+    assert ctl.contact_estimate(1.0 * tangent) is None               # friction: tangential
+    assert ctl.contact_estimate(-1.5 * inward) == 'pulls_on_skin'    # out of the surface
+    assert ctl.last_pull_ratio > 0.9
+    assert ctl.contact_estimate(1.0 * tangent + 0.1 * n) == 'pulls_on_skin'
+    np.testing.assert_array_equal(ctl._force, 1.0 * tangent)   # the last good one is kept
+    loose = _controller(soft_kinematics, max_pull_ratio=1.0)      # the check off
+    loose.joint_state(0.0, q, ZERO6, ZERO6)
+    loose.contact_point(point)
+    assert loose.contact_estimate(-1.5 * inward) is None
+    with pytest.raises(ValueError, match='max_pull_ratio'):
+        _controller(soft_kinematics, max_pull_ratio=1.5)
+    # pulls only, while the arm moves: the fail-safe trips as on a silent estimate
+    for k in range(1, 30):
+        ctl.joint_state(0.002 * k, q, TOWARD, ZERO6)
+        assert ctl.contact_estimate(-1.5 * inward) == 'pulls_on_skin'
+        ctl.operator_command(TOWARD)
+        step = ctl.command()
+    assert step.mode == FAIL_SAFE and not np.any(step.joint_velocity)
+
+
+def test_a_second_publisher_on_an_input_holds_zero_velocity_until_it_is_gone(
+        stiff_kinematics):
+    ctl = _controller(stiff_kinematics)
+    assert _feed(ctl, 0.0).joint_velocity[0] == pytest.approx(0.2)
+    assert ctl.input_publishers('/contact/wrench', 1) is False
+    assert ctl.input_publishers('/contact/wrench', 2, ('/force_estimator [gid 01]',
+                                                       '/forger [gid 02]')) is True
+    step = _feed(ctl, 0.002)
+    assert step.mode == 'refused' and not np.any(step.joint_velocity)
+    assert '/contact/wrench has 2 publishers (/force_estimator [gid 01], /forger [gid 02])' \
+        in step.reason and 'until one is gone' in step.reason
+    assert ctl.input_publishers('/teleop/joint_velocity', 3) is True
+    assert '/teleop/joint_velocity has 3 publishers' in ctl.crowded_inputs()
+    ctl.input_publishers('/contact/wrench', 1)
+    assert _feed(ctl, 0.004).mode == 'refused'                   # the operator's still two
+    ctl.input_publishers('/teleop/joint_velocity', 1)
+    assert ctl.crowded_inputs() == ''
+    step = _feed(ctl, 0.006)
+    assert step.mode == 'pass_through' and step.joint_velocity[0] == pytest.approx(0.2)
+
+
+def test_an_estimate_the_tau_observer_contradicts_holds_the_arm_after_the_check_time(
+        stiff_kinematics):
+    """Nothing touches the arm (the drive torque is what the model needs: r = 0), but the
+    estimate reports 10 N on the link: tau_c_1 = J_c^T F_c, 1.3 N m, against r_1 = 0. Held after
+    observer_check_s, with the reason; without the check the reaction engages."""
+    kin = stiff_kinematics
+    q = START
+    kin.set_joint_positions(q)
+    point = kin.point_position([0.0, -0.03, 0.13])
+    inward = kin.point_position([0.0, 0.0, 0.13]) - point
+    forged = 10.0 * inward / np.linalg.norm(inward)
+    _, bias = kin.dynamics(q, ZERO6)             # at rest: the drive holds gravity, no more
+
+    def run(**kwargs):
+        ctl = _controller(kin, max_estimate_force_N=150.0, **kwargs)
+        steps = []
+        for k in range(100):
+            t = 0.002 * k
+            ctl.joint_state(t, q, ZERO6, bias)
+            assert ctl.contact_point(point) is None
+            assert ctl.contact_estimate(forged) is None
+            ctl.operator_command(ZERO6)
+            steps.append((t, ctl.command()))
+        return ctl, steps
+
+    ctl, steps = run(max_observer_disagreement_Nm=1.0, observer_check_s=0.1)
+    held = [t for t, s in steps if s.mode == 'refused']
+    assert held and held[0] == pytest.approx(0.1 + 0.002, abs=0.0021), held[:3]
+    # it reacts to the forgery for observer_check_s (the estimate's latency against the
+    # observer's lag), then holds for as long as the two disagree
+    assert all(s.mode == 'refused' and not np.any(s.joint_velocity)
+               for t, s in steps if t >= held[0])
+    last = steps[-1][1]
+    assert 'disagrees with the tau-observer on joint 1' in last.reason
+    tau_c = kin.external_torque(q, forged, point)                 # Eq. 4, r = 0
+    assert ctl.disagreement_Nm == pytest.approx(abs(tau_c[0]), abs=1e-6) and abs(tau_c[0]) > 1.0
+    _, unchecked = run()
+    assert any(s.mode == 'reactive' for _, s in unchecked)
+    with pytest.raises(ValueError, match='observer_check_s'):
+        _controller(kin, max_observer_disagreement_Nm=1.0, observer_check_s=-1.0)
+
+
+def test_the_dynamics_model_welds_the_skin_and_gives_the_same_m_and_bias(soft_kinematics):
+    full = ArmKinematics(soft_kinematics.model, soft_kinematics.joints)     # no welded model
+    assert soft_kinematics._dyn is not None and soft_kinematics._dyn[0].nv == 6
+    rng = np.random.default_rng(2)
+    for _ in range(3):
+        q, qd = rng.normal(size=6), rng.normal(size=6)
+        mass, bias = soft_kinematics.dynamics(q, qd)
+        mass_full, bias_full = full.dynamics(q, qd)
+        np.testing.assert_allclose(mass, mass_full, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(bias, bias_full, rtol=0, atol=1e-12)
+
+
+def test_a_latched_control_stop_stays_stopped_while_the_estimate_comes_and_goes(
+        soft_kinematics):
+    """Issue 24 item 4: strategy stop, the arm at rest after the stop, the estimate silent
+    for a while and back (the whole arm's force vector publishes on change): the mode stays
+    'stopped' (zero velocity), it does not alternate stopped/hold."""
+    q, point, force = _at_the_gauge(soft_kinematics)
+    ctl = _controller(soft_kinematics, strategy='stop')
+    modes = []
+    for k in range(200):
+        t = 0.002 * k
+        ctl.joint_state(t, q, ZERO6, ZERO6)
+        if k < 5 or 100 <= k < 110:               # heard, silent 0.19 s, heard, silent
+            ctl.contact_estimate(force)
+            ctl.contact_point(point)
+        ctl.operator_command(TOWARD)
+        step = ctl.command()
+        assert not np.any(step.joint_velocity)
+        modes.append(step.mode)
+    assert modes[0] == 'stopped' and set(modes) == {'stopped'}, sorted(set(modes))
