@@ -32,7 +32,7 @@ from rclpy._rclpy_pybind11 import RCLError
 from rclpy.clock import Clock as RosClock, ClockType
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, PointCloud2  # noqa: F401
-from std_msgs.msg import Bool, Float64MultiArray
+from std_msgs.msg import Bool, Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from tactile_arm.ros import diagnostics as diag
@@ -42,6 +42,7 @@ from tactile_arm.ros.node_base import TactileNode
 from tactile_arm.ros.node_main import run_node
 from tactile_arm.ros.polled import PolledSubscription
 from tactile_arm.ros.qos import COMMAND, for_rate, LATCHED, PUBLISHED_STREAM, SENSOR, STREAM
+from tactile_arm.sim.driver_claim import CLAIM_TOPIC, DriverClaim
 from tactile_arm.sim.driver_config import (
     ARM_DRIVER_PARAMS, check_driver_params, start_positions, steps_per, world_config)
 from tactile_arm.sim.world import ArmWorld
@@ -77,8 +78,19 @@ class ArmDriver(TactileNode):
     """MuJoCo arm, skins, fixture and probe behind the topic contract."""
 
     def __init__(self, **node_options) -> None:
+        started_ns = time.time_ns()
         super().__init__('arm_driver', ARM_DRIVER_PARAMS, check=check_driver_params,
                          **node_options)
+        # One driver per domain (sim/driver_claim.py): announce this one at once, before the
+        # world is built, and listen for the others for as long as this one runs
+        self.exit_code = 0          # read by run_nodes: 2 when this driver refuses to run
+        self.claim = DriverClaim.mine(self.get_fully_qualified_name(), started_ns)
+        self._second_drivers: Dict[DriverClaim, float] = {}    # claim -> wall s first seen
+        self.claim_pub = self.create_publisher(String, CLAIM_TOPIC, LATCHED)
+        self.claim_pub.publish(String(data=self.claim.encode()))
+        self.claim_sub = (self.create_subscription(String, CLAIM_TOPIC, self.claim_callback,
+                                                   LATCHED)
+                          if self.params['exclusive_check_s'] > 0 else None)
         self.world = ArmWorld(world_config(self.params))
         self.start_q = start_positions(self.params)     # None: the model's start pose
         if self.start_q is not None:
@@ -146,7 +158,6 @@ class ArmDriver(TactileNode):
         self._lateness: List[float] = []        # wall s each step was ready after it was due
         self._last_command_wall = time.monotonic()
         self.timer = None
-        self.exit_code = 0          # read by run_nodes: 2 when this driver refuses to run
         self.waiting_for = self.params['start_after_subscriber']
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         # The start gate: the world holds at t = 0, publishing nothing, while it checks that
@@ -229,20 +240,54 @@ class ArmDriver(TactileNode):
             return sorted(set(others)) or ['(unnamed)']
         return []
 
+    def refuse_to_run(self, message: str) -> None:
+        """Stop this driver for good (exit 2): nothing more is stepped or published."""
+        if self.exit_code:
+            return
+        self.get_logger().fatal(message)
+        self.exit_code = 2
+        for timer in (self.gate_timer, self.timer):
+            if timer is not None:
+                self.destroy_timer(timer)
+        self.timer = None
+        self.context.try_shutdown()
+
+    @_while_running
+    def claim_callback(self, msg: String) -> None:
+        """Another driver's claim (or this one's own): the later of two drivers stops."""
+        try:
+            other = DriverClaim.decode(msg.data)
+        except ValueError as err:
+            self.reject('claim_malformed', f'{CLAIM_TOPIC}: malformed claim ignored ({err})')
+            return
+        if self.claim.is_me(other):
+            return
+        domain = os.environ.get('ROS_DOMAIN_ID', '0')
+        if self.claim.yields_to(other):
+            self.refuse_to_run(
+                f'cannot {"run on" if self.timer is not None else "start"}: another arm '
+                f'driver, {other.describe()}, runs on ROS_DOMAIN_ID={domain} and started '
+                f'first; two drivers would interleave two arms in one /joint_states stream. '
+                f'This one, {self.claim.describe()}, stops (exit 2). Stop the other driver, '
+                'or run this one on another domain')
+            return
+        if other not in self._second_drivers:
+            self._second_drivers[other] = time.monotonic()
+            self.get_logger().error(
+                f'a second arm driver, {other.describe()}, appeared on ROS_DOMAIN_ID={domain}'
+                ' after this one started: it stops (exit 2) and this one runs on')
+
     @_while_running
     def start_gate_callback(self) -> None:
         now = time.monotonic()
         if self.other_driver_poll is not None:
             others = self.other_joint_state_publishers()
             if others:
-                self.get_logger().fatal(
+                self.refuse_to_run(
                     'cannot start: /joint_states already has a publisher on ROS_DOMAIN_ID='
                     f'{os.environ.get("ROS_DOMAIN_ID", "0")} ({", ".join(others)}): a second '
                     'arm driver would interleave two arms in one stream. Stop the other '
                     'driver, or run this one on another domain')
-                self.exit_code = 2
-                self.destroy_timer(self.gate_timer)
-                self.context.try_shutdown()
                 return
             if now < self._exclusive_end:
                 return
@@ -550,7 +595,8 @@ class ArmDriver(TactileNode):
             'arm_driver: joint states', diag.ERROR if publishers > 1 else diag.OK,
             (f'{publishers} publishers of /joint_states: another driver on this domain'
              if publishers > 1 else 'the only publisher of /joint_states'),
-            {'publishers': publishers}))
+            {'publishers': publishers, 'second_drivers_seen': len(self._second_drivers),
+             'malformed_claims': self.counts['claim_malformed']}))
         if self.nodes_pub is not None:
             outside = self.counts['contacts_outside_soft_skin']
             statuses.append(diag.status(

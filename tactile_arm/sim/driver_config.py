@@ -44,7 +44,10 @@ ARM_DRIVER_PARAMS = (
     ParamSpec('exclusive_check_s', 1.0,
               'Before its first step, watch this long (wall s) for another publisher of '
               '/joint_states (another arm_driver on the domain): if there is one, refuse to '
-              'start (exit 2). 0: no check', min_value=0.0, max_value=60.0, read_only=True),
+              'start (exit 2). Later, whenever another driver is discovered, the one that '
+              'started later stops (exit 2: sim/driver_claim.py). 0: neither check (this '
+              'driver still announces itself to the others)', min_value=0.0, max_value=60.0,
+              read_only=True),
     ParamSpec('start_timeout_s', 30.0, 'Wall s to wait for start_after_subscriber; then start '
               'anyway, with a warning', min_value=0.1, max_value=600.0, read_only=True),
     ParamSpec('real_time_factor', 1.0, 'Target sim seconds per wall second (realtime mode; '

@@ -3,7 +3,9 @@
 import json
 import math
 import signal
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,10 +25,18 @@ UP = 40.0   # s: discovery and start-up under load on a 2-core machine
 
 
 def _start_driver(procs, *params):
+    """An arm_driver, returned once it runs (its log line 'the world runs'), so that the
+    commands a test starts next find its topics and services."""
     cmd = tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args']
     for p in params:
         cmd += ['-p', p]
-    return procs.start(cmd, name='arm_driver')
+    driver = procs.start(cmd, name='arm_driver')
+    end = time.monotonic() + UP
+    while 'the world runs' not in procs.log(driver):
+        assert driver.poll() is None and time.monotonic() < end, \
+            f'the driver did not start (exit {driver.poll()}):\n' + procs.log(driver)[-2000:]
+        time.sleep(0.05)
+    return driver
 
 
 def _diag_values(msgs, name):
@@ -54,7 +64,8 @@ def test_echo_joint_states_and_clock_then_command_a_motion(procs):
     pub = procs.start(tactile_arm_cmd() + ['topic', 'pub', COMMANDS,
                                            'std_msgs/msg/Float64MultiArray',
                                            '{data: [-0.3, 0, 0, 0, 0, 0]}', '-r', '100',
-                                           '-t', '150'], name='pub')
+                                           '-t', '150', '--wait-matching', str(UP)],
+                      name='pub')
     assert pub.wait(UP + 20) == 0, procs.log(pub)
     after = procs.run(tactile_arm_cmd() + ['topic', 'echo', '/joint_states', '--once',
                                            '--field', 'position[0]', '--timeout', str(UP)],
@@ -365,43 +376,76 @@ def test_a_controller_holds_zero_velocity_on_two_interleaved_joint_state_streams
         assert status.level == status.OK, status.message
         pub = probe.publisher(JointState, '/joint_states')
         names = list(states[-1].name)
-        end = time.monotonic() + 3.0
-        while time.monotonic() < end:
-            other = JointState(name=names, position=[0.3] * 6, velocity=[0.0] * 6,
-                               effort=[0.0] * 6)
-            ns = probe.node.get_clock().now().nanoseconds - 10 * 10 ** 9
-            other.header.stamp.sec, other.header.stamp.nanosec = ns // 10 ** 9, ns % 10 ** 9
-            pub.publish(other)
-            operator.publish(away)                 # the operator still asks to move
-            probe.spin_for(0.01)
+
+        def interleave_until(predicate, timeout: float) -> bool:
+            end = time.monotonic() + timeout
+            while time.monotonic() < end:
+                other = JointState(name=names, position=[0.3] * 6, velocity=[0.0] * 6,
+                                   effort=[0.0] * 6)
+                ns = probe.node.get_clock().now().nanoseconds - 10 * 10 ** 9
+                other.header.stamp.sec, other.header.stamp.nanosec = divmod(ns, 10 ** 9)
+                pub.publish(other)
+                operator.publish(away)                 # the operator still asks to move
+                probe.spin_for(0.01)
+                if predicate():
+                    return True
+            return False
+
+        def held() -> bool:
+            values, status = _diag_values(diags, 'admittance_controller: inputs')
+            return (status is not None and status.level == status.ERROR
+                    and int(values['joint_states_two_publishers'])
+                    + int(values['joint_states_two_sources']) > 10)
+        assert interleave_until(held, UP), _diag_values(diags, 'admittance_controller: inputs')
         values, status = _diag_values(diags, 'admittance_controller: inputs')
-        assert status.level == status.ERROR and 'two drivers on one domain' in status.message, \
-            status.message
-        assert int(values['joint_states_two_sources']) > 10
-        assert all(not any(c.velocity) for c in commands[-20:])      # held at zero
+        # the second publisher is seen at discovery (issue 24: the matched count names both);
+        # the time jumps of the interleaved stream are the check behind it
+        assert ('/joint_states has 2 publishers' in status.message
+                and '/arm_driver' in status.message and probe.node.get_name() in status.message
+                or 'two drivers on one domain' in status.message), status.message
+        n = len(commands)
+        assert interleave_until(lambda: len(commands) > n + 20, 10.0), (n, len(commands))
+        assert all(not any(c.velocity) for c in commands[n + 5:]), \
+            [list(c.velocity) for c in commands[n:] if any(c.velocity)][:5]      # held at zero
     assert controller.poll() is None and first.poll() is None
 
 
-def test_a_second_driver_on_the_domain_refuses_to_start(procs):
-    """Issue 11 item 7, the driver's half: a second arm_driver started while one runs sees the
-    first one's /joint_states during its start check, publishes nothing and exits 2 naming
-    it; the first one runs on, and reports the two publishers it saw as an ERROR."""
+def _second_driver_cmd(how: str):
+    """A second arm_driver as a user starts one: ``tactile-arm run``, ``tactile-arm launch``
+    (the whole graph), or the installed executable itself, which is what ``ros2 run
+    tactile_arm arm_driver`` executes (``<prefix>/lib/tactile_arm/arm_driver``)."""
+    if how == 'run':
+        return tactile_arm_cmd() + ['run', 'arm_driver']
+    if how == 'launch':
+        return tactile_arm_cmd() + ['launch', 'ur5e_taclink', '--color', 'never']
+    exe = Path(sys.prefix) / 'lib' / 'tactile_arm' / 'arm_driver'
+    assert exe.is_file(), f'{exe}: the ament layout is not installed'
+    # the environment of a sourced install: its prefix on AMENT_PREFIX_PATH
+    return ['env', f'AMENT_PREFIX_PATH={sys.prefix}', str(exe)]
+
+
+@pytest.mark.parametrize('how', ['run', 'launch', 'ros2_run_executable'])
+def test_a_second_driver_on_the_domain_refuses_to_run_however_it_is_started(procs, how):
+    """Issue 11 item 7 and issue 24 item 2: a second arm_driver, started with the default
+    check (exclusive_check_s 1 s) while one has run for a while, exits 2 naming it and the
+    first runs on. It is seen by the start gate's graph check or by the first driver's claim
+    (sim/driver_claim.py), whichever discovery delivers first."""
     first = _start_driver(procs)
     with GraphProbe() as probe:
         states = probe.collect(JointState, '/joint_states')
-        assert probe.spin_until(lambda: len(states) > 50, UP), procs.log(first)
-        # the start check's window: 1 s by default (discovery of a running driver takes about
-        # 15 ms on an idle machine); 10 s here, for a CI machine loaded by the suite
-        second = procs.start(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-r',
-                                                  '__node:=arm_driver_2', '-p',
-                                                  'exclusive_check_s:=10.0'], name='second')
-        end = time.monotonic() + 60.0
+        assert probe.spin_until(lambda: len(states) > 500, UP), procs.log(first)
+        second = procs.start(_second_driver_cmd(how), name='second')
+        end = time.monotonic() + 90.0
         while second.poll() is None and time.monotonic() < end:
             probe.spin_for(0.1)
         log = procs.log(second)
-        assert second.poll() == 2, log
-        assert 'cannot start: /joint_states already has a publisher' in log, log
+        assert second.poll() == (1 if how == 'launch' else 2), log
+        assert ('cannot start: /joint_states already has a publisher' in log
+                or 'cannot start: another arm driver' in log
+                or 'cannot run on: another arm driver' in log), log
         assert '/arm_driver' in log and 'Traceback' not in log, log
+        if how == 'launch':
+            assert 'node arm_driver died with exit code 2' in log, log
         count = len(states)
         assert probe.spin_until(lambda: len(states) > count + 50, 10.0)    # the first runs on
         assert {s.header.frame_id for s in states} <= {states[0].header.frame_id}

@@ -54,7 +54,13 @@ class Hosts:
     def operator_cmd(self, cmd: List[str]) -> List[str]:
         return self.on(self.operator, ROBOT_IP, cmd)
 
+    bridge: str = ''                # bridged_hosts: the namespace of the bridge between them
+
     def link(self, up: bool) -> None:
+        if self.bridge:     # the operator's port joins or leaves the bridge; carriers stay up
+            _ip('-n', self.bridge, 'link', 'set', f'{self.operator_link}b',
+                *(('master', 'br0') if up else ('nomaster',)))
+            return
         _ip('-n', self.operator, 'link', 'set', self.operator_link, 'up' if up else 'down')
 
 
@@ -77,6 +83,40 @@ def two_hosts():
         yield hosts
     finally:
         for ns in (hosts.operator, hosts.robot):     # the veth pair goes with them
+            subprocess.run(['ip', 'netns', 'del', ns], capture_output=True, timeout=30)
+
+
+@pytest.fixture
+def bridged_hosts():
+    """The two hosts joined through a bridge in a third namespace: ``link(False)`` takes the
+    operator's port off the bridge, so no packet crosses while both hosts' interfaces stay up
+    with their addresses and routes (a process started then binds as on a working network)."""
+    if os.geteuid() != 0:
+        pytest.skip('network namespaces need root (CI runs as root)')
+    tag = str(os.getpid() % 100000)
+    hosts = Hosts(f'tb_robot_{tag}', f'tb_operator_{tag}', f'tbr{tag}', f'tbo{tag}',
+                  bridge=f'tb_bridge_{tag}')
+    made = []
+    try:
+        for ns in (hosts.robot, hosts.operator, hosts.bridge):
+            _ip('netns', 'add', ns)
+            made.append(ns)
+        _ip('-n', hosts.bridge, 'link', 'add', 'br0', 'type', 'bridge')
+        _ip('-n', hosts.bridge, 'link', 'set', 'br0', 'up')
+        for ns, link, address in ((hosts.robot, hosts.robot_link, ROBOT_IP),
+                                  (hosts.operator, hosts.operator_link, OPERATOR_IP)):
+            port = f'{link}b'
+            _ip('link', 'add', link, 'type', 'veth', 'peer', 'name', port)
+            _ip('link', 'set', link, 'netns', ns)
+            _ip('link', 'set', port, 'netns', hosts.bridge)
+            _ip('-n', hosts.bridge, 'link', 'set', port, 'master', 'br0')
+            _ip('-n', hosts.bridge, 'link', 'set', port, 'up')
+            _ip('-n', ns, 'addr', 'add', f'{address}/24', 'dev', link)
+            _ip('-n', ns, 'link', 'set', link, 'up')
+            _ip('-n', ns, 'link', 'set', 'lo', 'up')
+        yield hosts
+    finally:
+        for ns in reversed(made):                   # the veth pairs go with them
             subprocess.run(['ip', 'netns', 'del', ns], capture_output=True, timeout=30)
 
 
@@ -136,8 +176,8 @@ def test_operator_station_and_robot_on_two_hosts_cut_link_stops_the_arm(two_host
                 'the arm backing off the gauge')
     procs.stop(teleop)
     clear = procs.run(h.robot_cmd(tactile_arm_cmd() + [
-        'service', 'call', '/admittance_controller/clear', 'std_srvs/srv/Trigger']),
-        timeout=60)
+        'service', 'call', '/admittance_controller/clear', 'std_srvs/srv/Trigger',
+        '--timeout', '50']), timeout=70)
     assert clear.returncode == 0, clear.stdout + clear.stderr
     events.wait(lambda e: e['kind'] == 'mode' and e['mode'] == 'pass_through', 20.0,
                 'pass-through after ~/clear')
@@ -208,3 +248,50 @@ def test_operator_station_and_robot_on_two_hosts_cut_link_stops_the_arm(two_host
     # far inside the 2 s cut: a silence limit that did not hold would fail it.
     assert zero - cut <= 0.5, figures
     assert rest - cut <= 0.5 + 0.2, figures
+
+
+def _wait_for_line(procs, proc, text: str, timeout: float) -> float:
+    """The time ``text`` appeared in ``proc``'s log (polled every 20 ms); fails naming what
+    the log holds if it does not appear or the process ends first."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if text in procs.log(proc):
+            return time.time()
+        assert proc.poll() is None, f'exited {proc.poll()} before {text!r}:\n' + \
+            procs.log(proc)[-3000:]
+        time.sleep(0.02)
+    pytest.fail(f'{text!r} not in the log after {timeout:g} s:\n' + procs.log(proc)[-3000:])
+
+
+def test_a_second_driver_discovered_only_after_both_run_stops_and_the_first_runs_on(
+        bridged_hosts, procs):
+    """Issue 24 item 2, whatever the discovery timing: two drivers on one domain that cannot
+    see each other at start (the link is down), so both pass the start gate's check and run.
+    When the link comes up they discover each other; each reads the other's claim
+    (sim/driver_claim.py) and the one that started later stops with exit 2 while the first
+    runs on and logs the second as an ERROR."""
+    h = bridged_hosts
+    first = procs.start(h.robot_cmd(tactile_arm_cmd() + ['run', 'arm_driver']), name='first')
+    _wait_for_line(procs, first, 'the world runs', UP)
+    h.link(up=False)
+    second = procs.start(h.operator_cmd(tactile_arm_cmd() + ['run', 'arm_driver']),
+                         name='second')
+    _wait_for_line(procs, second, 'the world runs', UP)     # alone at its start check
+    time.sleep(1.0)
+    assert second.poll() is None and first.poll() is None
+    restored = time.time()
+    h.link(up=True)
+    try:
+        second.wait(60.0)
+    except subprocess.TimeoutExpired:
+        pytest.fail('the second driver still runs 60 s after the link came up:\n'
+                    + procs.log(second)[-3000:] + '\n--- first:\n' + procs.log(first)[-3000:])
+    stopped = time.time()
+    log = procs.log(second)
+    assert second.returncode == 2, log[-3000:]
+    assert 'cannot run on: another arm driver' in log and 'Traceback' not in log, log[-3000:]
+    seen = _wait_for_line(procs, first, 'a second arm driver', 30.0)
+    print(f'link up -> the second driver exited 2: {stopped - restored:.2f} s; the first '
+          f'logged it {seen - restored:.2f} s after the link came up')
+    time.sleep(1.0)
+    assert first.poll() is None, procs.log(first)[-3000:]
