@@ -5,6 +5,7 @@ Each sub-command lives in its own module and is imported only when used, so ``--
 
 import argparse
 import importlib
+import os
 import sys
 from typing import List, Optional
 
@@ -166,6 +167,28 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
+    """The command line; output piped into a reader that closes early (``| head``) ends the
+    command quietly with exit 0, as ``ros2`` commands do, instead of a BrokenPipeError."""
+    try:
+        code = _dispatch(argv)
+        sys.stdout.flush()          # a pipe's buffered output: written here, not at exit
+        return code
+    except BrokenPipeError:
+        return _reader_gone()
+
+
+def _reader_gone() -> int:
+    # the interpreter flushes stdout once more at exit: point it at /dev/null so that this
+    # flush does not raise again (the recipe of the Python docs, 'Note on SIGPIPE')
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+    return 0
+
+
+def _dispatch(argv: Optional[List[str]]) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ['launch']:
         # Ctrl-C while the CLI still imports its sub-commands (seconds on a loaded machine)

@@ -56,6 +56,7 @@ class Watch:
         self.cmd_min_engaged = math.inf
         self.gauge = 0.0
         self.gauge_peak = 0.0
+        self.gauge_count = self.state_count = 0
         self.gauge_after_peak_min = math.inf
         self.stop = None
         self.diags = []
@@ -76,6 +77,7 @@ class Watch:
         return self.modes[-1] if self.modes else None
 
     def on_state(self, msg):
+        self.state_count += 1
         self.q1, self.qd1 = msg.position[0], msg.velocity[0]
         self.stamp = msg.header.stamp          # an estimate is stamped like the state
         self.t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
@@ -87,12 +89,18 @@ class Watch:
             self.cmd_min_engaged = min(self.cmd_min_engaged, msg.velocity[0])
 
     def on_gauge(self, msg):
+        self.gauge_count += 1
         f = msg.wrench.force
         self.gauge = math.sqrt(f.x ** 2 + f.y ** 2 + f.z ** 2)
         if self.gauge > self.gauge_peak:
             self.gauge_peak = self.gauge
             self.gauge_after_peak_min = self.gauge
         self.gauge_after_peak_min = min(self.gauge_after_peak_min, self.gauge)
+
+    def streams_seen(self) -> bool:
+        """The probe receives the joint states and the gauge: a press from now on is seen
+        (on a loaded machine a subscription can match seconds after the first one)."""
+        return self.state_count > 0 and self.gauge_count > 0
 
     def status(self, name):
         for msg in reversed(self.diags):
@@ -117,8 +125,9 @@ def test_reactive_reverses_joint_1_on_contact_and_the_gauge_force_returns_to_zer
     driver, controller = _collision_graph(procs, 'reactive')
     with GraphProbe() as probe:
         w = Watch(probe)
-        assert probe.spin_until(lambda: w.mode in ('pass_through', 'hold'), UP), \
-            procs.log(controller) + procs.log(driver)
+        assert probe.spin_until(lambda: w.mode in ('pass_through', 'hold')
+                                and w.streams_seen(), UP), \
+            (w.mode, w.state_count, w.gauge_count, procs.log(controller) + procs.log(driver))
         teleop = _start(procs, 'teleop', f'profile_file:={PROFILE}')
         assert probe.spin_until(lambda: w.mode == 'reactive', UP), \
             procs.log(teleop) + procs.log(controller)
@@ -138,8 +147,9 @@ def test_stop_strategy_halts_on_contact_in_lockstep(procs):
     driver, controller = _collision_graph(procs, 'stop', mode='lockstep')
     with GraphProbe() as probe:
         w = Watch(probe)
-        assert probe.spin_until(lambda: w.mode in ('pass_through', 'hold'), UP), \
-            procs.log(controller) + procs.log(driver)
+        assert probe.spin_until(lambda: w.mode in ('pass_through', 'hold')
+                                and w.streams_seen(), UP), \
+            (w.mode, w.state_count, w.gauge_count, procs.log(controller) + procs.log(driver))
         teleop = _start(procs, 'teleop', 'use_sim_time:=true', f'profile_file:={PROFILE}')  # lockstep: sim time
         assert probe.spin_until(lambda: w.mode == 'stopped', UP), \
             procs.log(teleop) + procs.log(controller)
@@ -418,21 +428,21 @@ def test_forged_estimates_are_refused_and_a_reaction_is_held_to_the_safe_speed(p
             procs.log(controller)
         q0 = w.q1
         from builtin_interfaces.msg import Time
-        # 150 pairs of forgeries at up to 100 Hz (a loaded machine sends them slower: counted
-        # by pairs sent, not by seconds), then the controller's counts of them
-        for _ in range(150):
-            forge((-1e4, 0.0, 0.0), (-0.45, -0.21, 0.32),            # 10 kN, 31 mm off,
-                  probe.node.get_clock().now().to_msg())              # and fresh
-            forge((-0.5, 0.0, 0.0), (-0.45, -0.21, 0.32), Time())     # stamp 0
-            probe.spin_for(0.01)
+        # forgeries at up to 100 Hz until the controller has counted 100 of each kind (pairs
+        # sent before its subscriptions matched are lost: counted by what it saw, not sent)
 
         def counted():
             _, values = w.status('admittance_controller: contact estimate')
             return (int(values.get('implausible_force', 0)) >= 100
                     and int(values.get('stale', 0)) >= 100
                     and int(values.get('point_off_surface', 0)) >= 100)
-        assert probe.spin_until(counted, 10.0), \
-            w.status('admittance_controller: contact estimate')[1]
+        end = time.monotonic() + UP
+        while time.monotonic() < end and not counted():
+            forge((-1e4, 0.0, 0.0), (-0.45, -0.21, 0.32),            # 10 kN, 31 mm off,
+                  probe.node.get_clock().now().to_msg())              # and fresh
+            forge((-0.5, 0.0, 0.0), (-0.45, -0.21, 0.32), Time())     # stamp 0
+            probe.spin_for(0.01)
+        assert counted(), w.status('admittance_controller: contact estimate')[1]
         assert 'reactive' not in w.modes and abs(w.q1 - q0) < 1e-3, (w.modes, w.q1 - q0)
         # plausible (to a controller told the sensing reports up to 2 kN), on the skin: it
         # reacts, and the reaction is held to the safe speed at the contact
@@ -513,7 +523,8 @@ def test_the_operator_resumes_after_a_reaction_from_the_keys_refused_during_cont
             w = Watch(probe)
             resume_pub = probe.publisher(Empty, '/teleop/resume')
             assert probe.spin_until(lambda: w.mode == 'pass_through' and 'controller:' in
-                                    term.text(), UP), term.text() + procs.log(controller)
+                                    term.text() and w.streams_seen(), UP), \
+                (w.mode, w.state_count, w.gauge_count, term.text() + procs.log(controller))
             term.type(b'd')                                  # jog joint 1 into the gauge
             assert probe.spin_until(lambda: w.mode == 'stopped', 30.0), term.text()
             assert probe.spin_until(lambda: 'REACTION (stopped) holds the arm: r resumes'
@@ -555,7 +566,8 @@ def test_the_operator_resumes_after_a_reaction_from_the_keys_refused_during_cont
         with GraphProbe() as probe:
             w = Watch(probe)
             assert probe.spin_until(lambda: w.mode == 'pass_through' and 'controller:' in
-                                    term.text(), UP), term.text() + procs.log(controller)
+                                    term.text() and w.streams_seen(), UP), \
+                (w.mode, w.state_count, w.gauge_count, term.text() + procs.log(controller))
             term.type(b'd')
             assert probe.spin_until(lambda: w.mode == 'reactive', 30.0), term.text()
             # the arm backs off; the reaction stays latched while the operator still jogs +
@@ -563,7 +575,9 @@ def test_the_operator_resumes_after_a_reaction_from_the_keys_refused_during_cont
             # more; the overshoot past it depends on the latency, 0.4 N was not reached once in
             # CI: a touch that engaged the reaction)
             assert probe.spin_until(lambda: w.gauge_peak > 0.25 and w.gauge < 0.01
-                                    and abs(w.qd1) < 0.01, 30.0), (w.gauge_peak, w.gauge, w.qd1)
+                                    and abs(w.qd1) < 0.01, 30.0), \
+                (f'gauge peak {w.gauge_peak:.3f} N, now {w.gauge:.3f} N, qd1 {w.qd1:.4f}, '
+                 f'{w.gauge_count} gauge messages', procs.log(controller)[-1500:])
             assert 'REACTION (reactive) holds the arm: r resumes' in term.text()
             q_held = w.q1
             term.type(b'r')

@@ -10,10 +10,11 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState, Joy
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 
 from conftest import tactile_arm_cmd
 from ros_probe import GraphProbe
+from tactile_arm.ros.qos import LATCHED
 
 pytestmark = pytest.mark.process
 UP = 40.0
@@ -38,11 +39,19 @@ class Arm:
         self.track = []             # (stamp, q1) of every joint state
         self.commands = []          # (monotonic time, qd_c) of /teleop/joint_velocity
         self.diags = {}
+        self.modes = []             # the controller's /admittance_controller/mode
         probe.node.create_subscription(JointState, '/joint_states', self.on_state, 100)
+        probe.node.create_subscription(String, '/admittance_controller/mode',
+                                       lambda m: self.modes.append(m.data), LATCHED)
         probe.node.create_subscription(
             Float64MultiArray, '/teleop/joint_velocity',
             lambda m: self.commands.append((time.monotonic(), list(m.data))), 100)
         probe.node.create_subscription(DiagnosticArray, '/diagnostics', self.on_diag, 100)
+
+    def controller_ready(self) -> bool:
+        """The controller has its model and steps (it says pass_through or hold): an operator
+        command from now on moves the arm."""
+        return bool(self.modes) and self.modes[-1] in ('pass_through', 'hold')
 
     def on_state(self, msg):
         self.q, self.qd = np.array(msg.position), np.array(msg.velocity)
@@ -70,8 +79,9 @@ def test_the_arm_follows_a_master_arm_at_0p2_rad_s_and_stops_when_it_goes_silent
         # the teleop must hear the master before it moves (master states sent before its
         # subscription matched are lost: once in CI the arm stood still for a second)
         assert probe.spin_until(lambda: arm.q is not None and arm.commands
-                                and master.get_subscription_count() > 0, UP), \
-            procs.log(teleop) + procs.log(driver)
+                                and master.get_subscription_count() > 0
+                                and arm.controller_ready(), UP), \
+            (arm.modes, procs.log(teleop) + procs.log(driver) + procs.log(controller))
         q0 = arm.q.copy()
         for _ in range(30):                             # 0.3 s holding still
             master.publish(JointState(name=JOINTS, position=q0.tolist()))
@@ -134,7 +144,9 @@ def test_a_joy_stream_jogs_the_arm_and_releasing_the_deadman_stops_it_within_a_p
                                        feedback.append, 10)
         contact = probe.publisher(WrenchStamped, '/contact/wrench')
         assert probe.spin_until(lambda: arm.q is not None and arm.commands
-                                and pad.get_subscription_count() > 0, UP), procs.log(teleop)
+                                and pad.get_subscription_count() > 0
+                                and arm.controller_ready(), UP), \
+            (arm.modes, procs.log(teleop) + procs.log(controller))
 
         def send(axis0, deadman, seconds):
             end = time.monotonic() + seconds

@@ -99,3 +99,43 @@ def test_whole_arm_upper_arm_0p2_graph_backs_off_and_agrees_with_batch(ros_env):
     assert abs(g_react - b_react) <= REACTIVE_TOL_MS, summary
     assert abs(g.peak_impact_force - b_peak) <= PEAK_TOL * b_peak, summary
     assert math.isfinite(g_rec) and abs(g_rec - b_rec) <= RECOVERY_TOL_MS, summary
+
+
+
+def test_whole_arm_stop_strategy_stays_stopped_in_the_graph(procs):
+    """Issue 24 item 4, as a user runs it: ``launch whole_arm_collision teleop:=true
+    strategy:=stop`` at 1.0x. The stop halts J1 on the post and the controller's mode stays
+    ``stopped`` (latched, zero velocity) while the operator still pushes and the taxel estimate,
+    late now and then on two loaded cores, comes and goes at rest. Before the fix it alternated
+    stopped/hold (three times in 30 s of `topic echo`)."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+
+    from conftest import tactile_arm_cmd
+    from ros_probe import GraphProbe
+
+    launch = procs.start(tactile_arm_cmd() + ['launch', 'whole_arm_collision', 'teleop:=true',
+                                              'strategy:=stop', '--color', 'never'],
+                         name='launch')
+    history = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    with GraphProbe() as probe:
+        modes, commands = [], []
+        probe.node.create_subscription(String, '/admittance_controller/mode',
+                                       lambda m: modes.append(m.data), history)
+        probe.node.create_subscription(
+            JointState, '/admittance_controller/commanded_velocity',
+            lambda m: commands.append((len(modes), list(m.velocity))), 100)
+        assert probe.spin_until(lambda: 'stopped' in modes, 120.0), \
+            (modes, procs.log(launch)[-3000:])
+        at = modes.index('stopped')
+        probe.spin_for(10.0)               # the window watched: the operator pushes on
+        after = modes[at:]
+        # the fail-safe may trip while J1 still coasts to rest (a silent estimate while
+        # moving: zero as well); a hold at rest is what alternated
+        assert 'hold' not in after and set(after) <= {'stopped', 'fail_safe'} \
+            and after[-1] == 'stopped', (after, procs.log(launch)[-3000:])
+        late = [v for n, v in commands if n > at]
+        assert late and not any(any(v) for v in late[50:]), late[-5:]
+    assert launch.poll() is None, procs.log(launch)[-3000:]
