@@ -3,6 +3,7 @@
 import importlib
 import json
 import signal
+import threading
 import sys
 import time
 from typing import Any, List, Optional
@@ -12,17 +13,34 @@ import yaml
 from tactile_arm.ros.messages import from_plain, get_field, import_type, to_plain
 
 
+_STOP = threading.Event()     # Ctrl-C or SIGTERM asked the command to end
+
+
 def _interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt
+    _STOP.set()
+
+
+def _spin(node, timeout_sec: float) -> None:
+    """One spin; then, if Ctrl-C or SIGTERM came, KeyboardInterrupt, raised here between two
+    spins. Raised by the signal itself it can land anywhere inside rclpy's executor and its
+    entities' context managers (even between an ``__enter__`` and its block), and once a
+    ``topic echo`` did not end within 10 s of a SIGINT (killed, in a suite run); where it hung
+    was not seen, so the exception now comes only at this one safe point."""
+    import rclpy
+    rclpy.spin_once(node, timeout_sec=timeout_sec)
+    if _STOP.is_set():
+        raise KeyboardInterrupt
 
 
 def _node(name: str):
-    """The command's node. SIGTERM stops it as Ctrl-C does (KeyboardInterrupt in the loop, then
-    the ``finally``): rclpy's own handler would shut the context down under the loop, which
-    then ends in ExternalShutdownException or a wait-set RCLError traceback."""
+    """The command's node. Ctrl-C and SIGTERM set a flag that the next spin turns into a
+    KeyboardInterrupt (then the ``finally``): rclpy's own handler would shut the context down
+    under the loop, which then ends in ExternalShutdownException or a wait-set RCLError
+    traceback."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
     signal.signal(signal.SIGTERM, _interrupt)
+    signal.signal(signal.SIGINT, _interrupt)
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     return rclpy.create_node(f'{name}_{int(time.time() * 1000) % 100000}')
 
@@ -34,7 +52,6 @@ def _shutdown(node) -> None:
 
 
 def wait_for_type(node, topic: str, timeout: float) -> Optional[str]:
-    import rclpy
     end = time.monotonic() + timeout
     while True:
         for name, types in node.get_topic_names_and_types():
@@ -42,16 +59,15 @@ def wait_for_type(node, topic: str, timeout: float) -> Optional[str]:
                 return types[0]
         if time.monotonic() > end:
             return None
-        rclpy.spin_once(node, timeout_sec=0.05)
+        _spin(node, timeout_sec=0.05)
 
 
 def topic_list(args) -> int:
-    import rclpy
     node = _node('tactile_arm_topic_list')
     try:
         end = time.monotonic() + args.spin_time
         while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            _spin(node, timeout_sec=0.05)
         for name, types in sorted(node.get_topic_names_and_types()):
             print(f'{name} [{", ".join(types)}]' if args.show_types else name)
     finally:
@@ -61,7 +77,6 @@ def topic_list(args) -> int:
 
 def echo(args) -> int:
     from tactile_arm.ros.qos import matching_qos
-    import rclpy
     node = _node('tactile_arm_topic_echo')
     try:
         type_name = wait_for_type(node, args.topic, args.timeout or 10.0)
@@ -89,7 +104,7 @@ def echo(args) -> int:
                                  matching_qos(node, args.topic, args.qos_reliability))
         start = time.monotonic()
         while not (limit and len(received) >= limit):
-            rclpy.spin_once(node, timeout_sec=0.05)
+            _spin(node, timeout_sec=0.05)
             if args.timeout and not received and time.monotonic() - start > args.timeout:
                 print(f'no message on {args.topic} within {args.timeout} s', file=sys.stderr)
                 return 1
@@ -113,7 +128,6 @@ def rate_figures(stamps: List[float]) -> dict:
 
 def hz(args) -> int:
     from tactile_arm.ros.qos import matching_qos
-    import rclpy
     node = _node('tactile_arm_topic_hz')
     stamps: List[float] = []
     try:
@@ -128,7 +142,7 @@ def hz(args) -> int:
         start = time.monotonic()
         last_print = start
         while not args.duration or time.monotonic() - start < args.duration:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            _spin(node, timeout_sec=0.05)
             if time.monotonic() - last_print >= 1.0 and len(stamps) > 1:
                 last_print = time.monotonic()
                 f = rate_figures(stamps[-args.window:])
@@ -146,7 +160,6 @@ def hz(args) -> int:
 
 
 def pub(args) -> int:
-    import rclpy
     from tactile_arm.ros.qos import COMMAND
     try:
         cls = import_type(args.type)
@@ -159,7 +172,7 @@ def pub(args) -> int:
         publisher = node.create_publisher(cls, args.topic, COMMAND)
         end = time.monotonic() + args.wait_matching
         while publisher.get_subscription_count() == 0 and time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            _spin(node, timeout_sec=0.05)
         times = 1 if args.once else args.times
         count = 0
         period = 1.0 / args.rate if args.rate > 0 else 1.0
@@ -169,11 +182,11 @@ def pub(args) -> int:
             count += 1
             next_time += period
             while time.monotonic() < next_time:
-                rclpy.spin_once(node, timeout_sec=max(0.0, next_time - time.monotonic()))
+                _spin(node, timeout_sec=max(0.0, next_time - time.monotonic()))
         # let reliable delivery finish before the process goes away
         end = time.monotonic() + 0.3
         while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            _spin(node, timeout_sec=0.05)
     except KeyboardInterrupt:     # Ctrl-C or SIGTERM (_node): a quiet end
         pass
     finally:
@@ -182,7 +195,6 @@ def pub(args) -> int:
 
 
 def service_call(args) -> int:
-    import rclpy
     try:
         parts = args.type.split('/')
         if len(parts) == 2:
@@ -195,11 +207,16 @@ def service_call(args) -> int:
     node = _node('tactile_arm_service_call')
     try:
         client = node.create_client(srv, args.service)
-        if not client.wait_for_service(timeout_sec=args.timeout):
+        end = time.monotonic() + args.timeout
+        while not client.service_is_ready() and time.monotonic() < end:
+            _spin(node, 0.05)                   # Ctrl-C ends the wait at once
+        if not client.service_is_ready():
             print(f'service {args.service} not available', file=sys.stderr)
             return 1
         future = client.call_async(request)
-        rclpy.spin_until_future_complete(node, future, timeout_sec=args.timeout)
+        end = time.monotonic() + args.timeout
+        while not future.done() and time.monotonic() < end:
+            _spin(node, min(0.05, max(0.0, end - time.monotonic())))
         if not future.done():
             print(f'service {args.service} did not answer within {args.timeout} s',
                   file=sys.stderr)

@@ -263,6 +263,10 @@ class CollisionController:
         self._crowded.pop(topic, None)
         return False
 
+    def publishers_of(self, topic: str) -> Tuple[str, ...]:
+        """The names given for a crowded input's publishers (() if it is not crowded)."""
+        return self._crowded.get(topic, (0, ()))[1]
+
     def crowded_inputs(self) -> str:
         """The inputs with more than one publisher, in words ('' when none)."""
         return '; '.join(

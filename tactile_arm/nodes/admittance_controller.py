@@ -363,6 +363,15 @@ class AdmittanceController(TactileNode):
             names.append(f'{node} [gid {gid}]')
         return tuple(sorted(names))
 
+    def name_crowded_publishers(self) -> None:
+        """The crowded inputs' publishers named again where the graph did not know a node
+        yet (its endpoint discovered before its node's name): at each diagnostics period."""
+        for topic, count in self._input_counts.items():
+            if count > 1:
+                who = self.controller.publishers_of(topic)
+                if not who or any('_UNKNOWN_' in name for name in who):
+                    self.controller.input_publishers(topic, count, self.publisher_names(topic))
+
     def recheck_crowded(self) -> None:
         """The crowded inputs asked again (one may have gone while its topic is silent)."""
         for topic in [t for t, n in self._input_counts.items() if n > 1]:
@@ -445,6 +454,7 @@ class AdmittanceController(TactileNode):
 
     # --- diagnostics -------------------------------------------------------------------------
     def publish_diagnostics(self) -> None:
+        self.name_crowded_publishers()
         counts, controller = self.counts, self.controller
         t = controller.time or 0.0
         step = self._last_step

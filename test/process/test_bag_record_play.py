@@ -85,6 +85,15 @@ def stamps_s(items) -> np.ndarray:
     return np.array([d.header.stamp.sec + d.header.stamp.nanosec * 1e-9 for *_, d in items])
 
 
+def _let_it_record(count: int) -> None:
+    """Until a probe has received ``count`` joint states (the recorder, subscribed before,
+    has them too): by the stream, not by seconds, which a slow driver fills with fewer."""
+    with GraphProbe() as probe:
+        states = probe.collect(JointState, '/joint_states')
+        assert probe.spin_until(lambda: len(states) >= count, UP), \
+            f'{len(states)} joint states in {UP:g} s'
+
+
 def test_record_the_driver_then_read_back_independently(procs, tmp_path):
     driver = procs.start(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
                                               'publish_clock:=true'], name='arm_driver')
@@ -93,7 +102,7 @@ def test_record_the_driver_then_read_back_independently(procs, tmp_path):
     wait_for_log(procs, recorder, ['recording /joint_states', 'recording /clock',
                                    'recording /diagnostics'])
     wait_for_log(procs, driver, ['the world runs'])     # after its start check
-    time.sleep(3.0)   # let it record (not an assertion)
+    _let_it_record(1600)
     assert procs.stop(recorder, signal.SIGINT, timeout=20) == 0, procs.log(recorder)
     log = procs.log(recorder)
     assert 'SIGINT: closing the bag' in log and 'recorded ' in log
@@ -129,7 +138,7 @@ def test_sigkill_loses_at_most_the_last_chunk_and_reindex_repairs(procs, tmp_pat
     recorder = start_recorder(procs, bag, '/joint_states', '/clock', '--flush-period', '0.5')
     wait_for_log(procs, recorder, ['recording /joint_states', 'recording /clock'])
     wait_for_log(procs, driver, ['the world runs'])     # after its start check
-    time.sleep(3.0)   # let it record (not an assertion)
+    _let_it_record(1600)
     killed_ns = time.time_ns()
     procs.stop(recorder, signal.SIGKILL)
     assert not (bag / 'metadata.yaml').exists()
@@ -200,10 +209,11 @@ def test_record_what_appears_later_then_play_it_back(procs, tmp_path):
         player = procs.start(tactile_arm_cmd() + [
             'bag', 'play', str(bag), '--rate', '2', '--clock', '50', '--wait-for-subscribers',
             str(UP), '--remap', '/test/joint_states:=/replayed/joint_states'], name='player')
-        assert probe.spin_until(lambda: len(replayed) >= count or player.poll() is not None,
-                                UP + 20)
+        # every message, or the player failing: its exit follows DDS's acknowledgement,
+        # which can come before the probe has taken the last messages
+        assert probe.spin_until(lambda: len(replayed) >= count or player.poll() not in (None, 0),
+                                UP + 20), (len(replayed), count, procs.log(player)[-2000:])
         probe.spin_until(lambda: player.poll() is not None, 20)
-        probe.spin_for(0.2)
     assert player.returncode == 0, procs.log(player)
     assert 'played 1000 messages on 1 topics' in procs.log(player)
     assert replayed == [m[2] for m in recorded], 'replayed bytes differ from the bag'

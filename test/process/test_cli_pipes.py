@@ -1,4 +1,4 @@
-"""Issue 24 item 4: the CLI's output piped into a reader that closes early (`| head`) ends the
+"""The CLI's output piped into a reader that closes early (`| head`) ends the
 command quietly with exit 0, as ``ros2`` commands do: no BrokenPipeError traceback."""
 
 import subprocess

@@ -319,9 +319,10 @@ def test_the_tau_observer_reads_the_joint_torques_at_each_joint_state(procs):
                             'observer_torque_source')
             return None
 
-        def publish(with_torques, seconds):
+        def publish(with_torques, until, seconds):
+            """Joint states (and torques) at up to 250 Hz until ``until()`` or ``seconds``."""
             end = time.monotonic() + seconds
-            while time.monotonic() < end:
+            while time.monotonic() < end and not until():
                 stamp = probe.node.get_clock().now().to_msg()
                 msg = JointState(name=names, position=[0.0] * 6, velocity=[0.0] * 6,
                                  effort=[0.0] * 6)
@@ -333,10 +334,10 @@ def test_the_tau_observer_reads_the_joint_torques_at_each_joint_state(procs):
 
         assert probe.spin_until(lambda: states.get_subscription_count() > 0
                                 and torques.get_subscription_count() > 0, UP), procs.log(node)
-        publish(True, 3.0)
-        assert source() == 'joint_torques', procs.log(node)
-        publish(False, 3.0)
-        assert source() == 'joint_states', procs.log(node)
+        publish(True, lambda: source() == 'joint_torques', UP)
+        assert source() == 'joint_torques', (source(), procs.log(node)[-2000:])
+        publish(False, lambda: source() == 'joint_states', UP)
+        assert source() == 'joint_states', (source(), procs.log(node)[-2000:])
     assert node.poll() is None
 
 

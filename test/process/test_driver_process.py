@@ -90,11 +90,15 @@ def test_protective_stop_latches_ignores_commands_and_resets_by_service(procs):
             pub.publish(Float64MultiArray(data=[0.3, 0.0, 0.0, 0.0, 0.0, 0.0]))
             probe.spin_for(0.005)
         assert stop[-1].data is True, 'the protective stop did not latch'
+        # the arm at rest in the probe's stream (its newest state may predate the latch)
+        assert probe.spin_until(lambda: abs(states[-1].velocity[0]) < 1e-3, 10.0), \
+            states[-1].velocity[0]
         q_latched = states[-1].position[0]
         for _ in range(100):                          # commands are ignored while latched
             pub.publish(Float64MultiArray(data=[0.3, 0.0, 0.0, 0.0, 0.0, 0.0]))
             probe.spin_for(0.005)
-        assert states[-1].position[0] == pytest.approx(q_latched, abs=2e-3)
+        assert states[-1].position[0] == pytest.approx(q_latched, abs=2e-3), \
+            states[-1].position[0] - q_latched
     reset = procs.run(tactile_arm_cmd() + ['service', 'call', '/arm_driver/reset_protective_stop',
                                            'std_srvs/srv/Trigger'], timeout=UP + 20)
     assert reset.returncode == 0, reset.stderr
@@ -238,6 +242,10 @@ def _lockstep_run(procs, steps: int):
             q1, qd1 = msg.position[0], msg.velocity[0]
             pub.publish(Float64MultiArray(
                 data=[0.25 - 0.5 * q1 - 0.01 * qd1, 0.0, 0.0, 0.0, 0.0, 0.0]))
+        # the driver hears the commander before its first state is answered (a command sent
+        # before the match is lost, and the state announced again is not answered twice)
+        assert probe.spin_until(lambda: pub.get_subscription_count() > 0, UP), \
+            procs.log(driver)[-2000:]
         probe.node.create_subscription(JointState, '/joint_states', on_state, 100)
         assert probe.spin_until(lambda: len(states) >= steps, 120.0), \
             f'{len(states)} states; ' + procs.log(driver)[-2000:]
@@ -255,18 +263,25 @@ def test_lockstep_runs_are_bit_identical(procs):
 
 
 def test_clock_and_sim_time_advance_in_real_time(procs):
-    driver = _start_driver(procs, 'publish_clock:=true')
+    driver = _start_driver(procs, 'publish_clock:=true', 'diagnostics_period_s:=0.5')
     with GraphProbe() as probe:
         clocks = probe.collect(Clock, '/clock')
+        diags = probe.collect(DiagnosticArray, '/diagnostics')
         assert probe.spin_until(lambda: len(clocks) > 10, UP), procs.log(driver)
         t0 = time.monotonic()
         c0 = clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9
-        probe.spin_for(3.0)
+        probe.spin_for(3.0)                 # the window measured
         c1 = clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9
         rtf = (c1 - c0) / (time.monotonic() - t0)
+        n = len(diags)
+        assert probe.spin_until(lambda: len(diags) > n + 2, UP), len(diags)
+        values, _ = _diag_values(diags, 'arm_driver: loop')
     # real-time paced: never faster than the wall clock; slower only when the machine is busy
-    # (the bench reports the figure; here only that time advances and is not raced)
-    assert 0.2 < rtf < 1.05
+    # (the bench reports the figure). The driver's own figure over a diagnostics period is the
+    # bound; the probe's, from the newest /clock it holds, is off by its lag at either end of
+    # the window (165 ms once: 1.055), so it only shows that time advances
+    assert 0.2 < float(values['real_time_factor']) < 1.02, values
+    assert 0.2 < rtf < 1.2, rtf
 
 
 def test_system_clock_stamps_at_500_hz_and_no_clock_by_default(procs):
@@ -310,8 +325,9 @@ def test_a_dead_commander_is_a_warning_and_the_protective_stop_is_start_time_onl
         assert probe.spin_until(lambda: status() is not None, UP)
         assert status().level == status().WARN and 'waiting for a first command' in \
             status().message
-        end = time.monotonic() + 1.5                       # a live commander at 200 Hz
-        while time.monotonic() < end:
+        end = time.monotonic() + UP                        # a live commander at 200 Hz
+        while time.monotonic() < end and not (status().level == status().OK
+                                              and status().message == 'ok'):
             pub.publish(Float64MultiArray(data=[0.0] * 6))
             probe.spin_for(0.005)
         assert status().level == status().OK and status().message == 'ok', status().message
@@ -392,17 +408,18 @@ def test_a_controller_holds_zero_velocity_on_two_interleaved_joint_state_streams
             return False
 
         def held() -> bool:
+            # the second publisher is seen at discovery, and the hold's message names both
+            # (a node's name can come after its endpoint: named again at each diagnostics
+            # period); the time jumps of the interleaved stream are the check behind it
             values, status = _diag_values(diags, 'admittance_controller: inputs')
             return (status is not None and status.level == status.ERROR
                     and int(values['joint_states_two_publishers'])
-                    + int(values['joint_states_two_sources']) > 10)
+                    + int(values['joint_states_two_sources']) > 10
+                    and ('/joint_states has 2 publishers' in status.message
+                         and '/arm_driver' in status.message
+                         and probe.node.get_name() in status.message
+                         or 'two drivers on one domain' in status.message))
         assert interleave_until(held, UP), _diag_values(diags, 'admittance_controller: inputs')
-        values, status = _diag_values(diags, 'admittance_controller: inputs')
-        # the second publisher is seen at discovery (issue 24: the matched count names both);
-        # the time jumps of the interleaved stream are the check behind it
-        assert ('/joint_states has 2 publishers' in status.message
-                and '/arm_driver' in status.message and probe.node.get_name() in status.message
-                or 'two drivers on one domain' in status.message), status.message
         n = len(commands)
         assert interleave_until(lambda: len(commands) > n + 20, 10.0), (n, len(commands))
         assert all(not any(c.velocity) for c in commands[n + 5:]), \
@@ -426,7 +443,7 @@ def _second_driver_cmd(how: str):
 
 @pytest.mark.parametrize('how', ['run', 'launch', 'ros2_run_executable'])
 def test_a_second_driver_on_the_domain_refuses_to_run_however_it_is_started(procs, how):
-    """Issue 11 item 7 and issue 24 item 2: a second arm_driver, started with the default
+    """A second arm_driver, started with the default
     check (exclusive_check_s 1 s) while one has run for a while, exits 2 naming it and the
     first runs on. It is seen by the start gate's graph check or by the first driver's claim
     (sim/driver_claim.py), whichever discovery delivers first."""

@@ -265,7 +265,7 @@ def _wait_for_line(procs, proc, text: str, timeout: float) -> float:
 
 def test_a_second_driver_discovered_only_after_both_run_stops_and_the_first_runs_on(
         bridged_hosts, procs):
-    """Issue 24 item 2, whatever the discovery timing: two drivers on one domain that cannot
+    """Whatever the discovery timing: two drivers on one domain that cannot
     see each other at start (the link is down), so both pass the start gate's check and run.
     When the link comes up they discover each other; each reads the other's claim
     (sim/driver_claim.py) and the one that started later stops with exit 2 while the first

@@ -103,7 +103,7 @@ def test_whole_arm_upper_arm_0p2_graph_backs_off_and_agrees_with_batch(ros_env):
 
 
 def test_whole_arm_stop_strategy_stays_stopped_in_the_graph(procs):
-    """Issue 24 item 4, as a user runs it: ``launch whole_arm_collision teleop:=true
+    """As a user runs it: ``launch whole_arm_collision teleop:=true
     strategy:=stop`` at 1.0x. The stop halts J1 on the post and the controller's mode stays
     ``stopped`` (latched, zero velocity) while the operator still pushes and the taxel estimate,
     late now and then on two loaded cores, comes and goes at rest. Before the fix it alternated

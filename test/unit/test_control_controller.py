@@ -214,7 +214,7 @@ def test_operator_silence_and_bad_inputs_never_move_the_arm(stiff_kinematics):
 
 
 def test_an_operator_command_of_the_wrong_length_is_no_sign_of_life(stiff_kinematics):
-    """Issue 24 item 4: 3 values for a 6-joint arm are refused, and they do not keep the
+    """3 values for a 6-joint arm are refused, and they do not keep the
     operator's previous command alive past operator_timeout_s."""
     ctl = _controller(stiff_kinematics, operator_timeout_s=0.1)
     assert _feed(ctl, 0.0).joint_velocity[0] == pytest.approx(0.2)
@@ -521,7 +521,7 @@ def test_the_dynamics_model_welds_the_skin_and_gives_the_same_m_and_bias(soft_ki
 
 def test_a_latched_control_stop_stays_stopped_while_the_estimate_comes_and_goes(
         soft_kinematics):
-    """Issue 24 item 4: strategy stop, the arm at rest after the stop, the estimate silent
+    """Strategy stop, the arm at rest after the stop, the estimate silent
     for a while and back (the whole arm's force vector publishes on change): the mode stays
     'stopped' (zero velocity), it does not alternate stopped/hold."""
     q, point, force = _at_the_gauge(soft_kinematics)
