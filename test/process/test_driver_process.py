@@ -300,7 +300,11 @@ def test_system_clock_stamps_at_500_hz_and_no_clock_by_default(procs):
         steps = np.diff(stamps)
         assert (steps > 0).all()
         assert np.median(steps) == pytest.approx(0.002, abs=1e-6)   # 500 Hz stamps
-        assert 0.5 * 500 * wall < len(stamps) <= 1.05 * 500 * wall
+        # counted over the stamps' own span: over the probe's wall window its backlog at
+        # either end counts (1586 states in 3.0 s once)
+        span = stamps[-1] - stamps[0]
+        assert wall > 2.0 and 0.5 * 500 * span < len(stamps) <= 500 * span + 2, \
+            (len(stamps), span, wall)
         assert '/clock' not in dict(probe.node.get_topic_names_and_types())
     slow = procs.run(tactile_arm_cmd() + ['run', 'arm_driver', '--ros-args', '-p',
                                           'real_time_factor:=0.5'], timeout=UP + 20)
