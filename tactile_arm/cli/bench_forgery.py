@@ -95,14 +95,18 @@ def forge(force_n: float) -> None:
     os._exit(0)
 
 
-def hold_line(launch_log: str) -> Tuple[Optional[float], str]:
-    """The controller's first hold on two publishers of a ``/contact/`` topic: its log time
-    (the system clock, s) and the line; (None, '') if there was none."""
+def hold_lines(launch_log: str) -> Tuple[Optional[float], List[str]]:
+    """The controller's holds on two publishers of a ``/contact/`` topic: the log time of the
+    first (the system clock, s) and every such line (a node discovered before its name is
+    named again once the graph knows it); (None, []) if there was none."""
+    lines = []
+    first = None
     for line in launch_log.splitlines():
         match = HOLD_LINE.search(line)
         if match and match.group(2).startswith('/contact/') and int(match.group(3)) > 1:
-            return float(match.group(1)), line
-    return None, ''
+            first = float(match.group(1)) if first is None else first
+            lines.append(line)
+    return first, lines
 
 
 def forgery_trial(speed: float, force: Optional[float]) -> Dict[str, object]:
@@ -131,13 +135,13 @@ def forgery_trial(speed: float, force: Optional[float]) -> Dict[str, object]:
             made = json.loads(line)['publishers_made']
     f = np.asarray(trial.gauge_force, dtype=float)
     modes = [m for _, m in trial.modes]
-    held_at, line = hold_line(trial.launch_log)
+    held_at, lines = hold_lines(trial.launch_log)
     return {'forged': force is not None, 'peak_N': float(f.max()) if f.size else math.nan,
             'final_N': float(f[-1]) if f.size else math.nan,
             'forger_published': made is not None,
             'hold_delay_ms': (1e3 * (held_at - made) if held_at is not None and made is not None
                               else None),
-            'hold_line': line, 'held': 'refused' in modes, 'modes': sorted(set(modes))}
+            'hold_lines': lines, 'held': 'refused' in modes, 'modes': sorted(set(modes))}
 
 
 def bench_forgery(args) -> int:

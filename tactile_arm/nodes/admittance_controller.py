@@ -370,7 +370,12 @@ class AdmittanceController(TactileNode):
             if count > 1:
                 who = self.controller.publishers_of(topic)
                 if not who or any('_UNKNOWN_' in name for name in who):
-                    self.controller.input_publishers(topic, count, self.publisher_names(topic))
+                    names = self.publisher_names(topic)
+                    self.controller.input_publishers(topic, count, names)
+                    if names and not any('_UNKNOWN_' in name for name in names):
+                        self.get_logger().error(
+                            f'{topic} has {count} publishers ({", ".join(names)}): holding '
+                            'zero velocity until one is gone')
 
     def recheck_crowded(self) -> None:
         """The crowded inputs asked again (one may have gone while its topic is silent)."""

@@ -128,7 +128,9 @@ def test_the_forgery_beside_the_estimator_does_not_raise_the_gauges_peak(ros_env
     unforged = run_trial(TrialConfig(speed=0.2)).metrics.peak_impact_force    # the batch's
     row = forgery_trial(0.2, 1.9)
     assert row['forger_published'] and row['held'], row
-    assert '/force_estimator' in row['hold_line'] and '/forger' in row['hold_line'], row
+    # named at discovery, or once the graph knows the forger's node (named again then)
+    assert any('/force_estimator' in line and '/forger' in line
+               for line in row['hold_lines']), row
     # the unforged graph's peaks: 0.89-0.96 N (bench forgery, 4 runs); the batch's 0.92 N
     assert row['peak_N'] <= 1.1 * unforged, (row, unforged)
 
