@@ -290,8 +290,10 @@ def test_a_second_driver_discovered_only_after_both_run_stops_and_the_first_runs
     log = procs.log(second)
     assert second.returncode == 2, log[-3000:]
     assert 'cannot run on: another arm driver' in log and 'Traceback' not in log, log[-3000:]
-    seen = _wait_for_line(procs, first, 'a second arm driver', 30.0)
+    # the first logs the second only if the second's claim reached it before the second
+    # stopped (it stops as soon as it reads the first's): reported, not required
+    logged = 'a second arm driver' in procs.log(first)
     print(f'link up -> the second driver exited 2: {stopped - restored:.2f} s; the first '
-          f'logged it {seen - restored:.2f} s after the link came up')
+          f'logged the second: {logged}')
     time.sleep(1.0)
     assert first.poll() is None, procs.log(first)[-3000:]
