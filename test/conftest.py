@@ -12,7 +12,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Sequence
 
 import pytest
 
@@ -32,6 +32,20 @@ def can_fifo() -> bool:
         return False
     os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
     return True
+
+
+def wait_for_log(procs, proc, texts: Sequence[str], timeout: float = 40.0) -> str:
+    """Wait until the process's log holds every text; fail with the log if it dies first."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        log = procs.log(proc)
+        if all(text in log for text in texts):
+            return log
+        if proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    pytest.fail(f'{texts} not in the log of {proc.args[:3]} (exit {proc.poll()}):\n'
+                + procs.log(proc)[-3000:])
 
 
 def tactile_arm_cmd() -> List[str]:

@@ -6,7 +6,7 @@ The bags are read back with mcap's own reader and mcap_ros2's decoder (not tacti
 import signal
 import time
 from pathlib import Path
-from typing import Dict, List, Sequence
+from typing import Dict, List
 
 import numpy as np
 import pytest
@@ -17,25 +17,11 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from conftest import tactile_arm_cmd
+from conftest import tactile_arm_cmd, wait_for_log
 from ros_probe import GraphProbe
 
 pytestmark = pytest.mark.process
 UP = 40.0   # s: start-up and discovery under load on a 2-core machine
-
-
-def wait_for_log(procs, proc, texts: Sequence[str], timeout: float = UP) -> str:
-    """Wait until the process's log holds every text; fail with the log if it dies first."""
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        log = procs.log(proc)
-        if all(text in log for text in texts):
-            return log
-        if proc.poll() is not None:
-            break
-        time.sleep(0.1)
-    pytest.fail(f'{texts} not in the log of {proc.args[:3]} (exit {proc.poll()}):\n'
-                + procs.log(proc))
 
 
 def start_recorder(procs, directory: Path, *arguments: str):

@@ -2,11 +2,10 @@
 command quietly with exit 0, as ``ros2`` commands do: no BrokenPipeError traceback."""
 
 import subprocess
-import time
 
 import pytest
 
-from conftest import tactile_arm_cmd
+from conftest import tactile_arm_cmd, wait_for_log
 
 pytestmark = pytest.mark.process
 
@@ -38,10 +37,7 @@ def test_a_reader_that_closes_early_ends_the_command_quietly(procs, args, reader
 
 def test_topic_echo_into_head_ends_quietly_while_a_driver_publishes(procs):
     driver = procs.start(tactile_arm_cmd() + ['run', 'arm_driver'], name='arm_driver')
-    end = time.monotonic() + 60.0
-    while 'the world runs' not in procs.log(driver):     # publishing: echo finds the topic
-        assert driver.poll() is None and time.monotonic() < end, procs.log(driver)[-2000:]
-        time.sleep(0.05)
+    wait_for_log(procs, driver, ['the world runs'], 60.0)   # publishing: echo finds the topic
     command = ' '.join(tactile_arm_cmd() + ['topic', 'echo', '/joint_states'])
     code, err = _piped(procs, command, 'head -5')
     assert 'Traceback' not in err and 'BrokenPipeError' not in err, err

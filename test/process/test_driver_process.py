@@ -15,7 +15,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray
 
-from conftest import tactile_arm_cmd
+from conftest import tactile_arm_cmd, wait_for_log
 from ros_probe import GraphProbe
 from tactile_arm.ros.qos import LATCHED
 
@@ -31,11 +31,7 @@ def _start_driver(procs, *params):
     for p in params:
         cmd += ['-p', p]
     driver = procs.start(cmd, name='arm_driver')
-    end = time.monotonic() + UP
-    while 'the world runs' not in procs.log(driver):
-        assert driver.poll() is None and time.monotonic() < end, \
-            f'the driver did not start (exit {driver.poll()}):\n' + procs.log(driver)[-2000:]
-        time.sleep(0.05)
+    wait_for_log(procs, driver, ['the world runs'], UP)
     return driver
 
 

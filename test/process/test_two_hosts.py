@@ -20,7 +20,7 @@ from typing import Dict, List
 
 import pytest
 
-from conftest import tactile_arm_cmd
+from conftest import tactile_arm_cmd, wait_for_log
 
 pytestmark = pytest.mark.process
 ROOT = Path(__file__).resolve().parents[2]
@@ -250,19 +250,6 @@ def test_operator_station_and_robot_on_two_hosts_cut_link_stops_the_arm(two_host
     assert rest - cut <= 0.5 + 0.2, figures
 
 
-def _wait_for_line(procs, proc, text: str, timeout: float) -> float:
-    """The time ``text`` appeared in ``proc``'s log (polled every 20 ms); fails naming what
-    the log holds if it does not appear or the process ends first."""
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if text in procs.log(proc):
-            return time.time()
-        assert proc.poll() is None, f'exited {proc.poll()} before {text!r}:\n' + \
-            procs.log(proc)[-3000:]
-        time.sleep(0.02)
-    pytest.fail(f'{text!r} not in the log after {timeout:g} s:\n' + procs.log(proc)[-3000:])
-
-
 def test_a_second_driver_discovered_only_after_both_run_stops_and_the_first_runs_on(
         bridged_hosts, procs):
     """Whatever the discovery timing: two drivers on one domain that cannot
@@ -272,11 +259,11 @@ def test_a_second_driver_discovered_only_after_both_run_stops_and_the_first_runs
     runs on and logs the second as an ERROR."""
     h = bridged_hosts
     first = procs.start(h.robot_cmd(tactile_arm_cmd() + ['run', 'arm_driver']), name='first')
-    _wait_for_line(procs, first, 'the world runs', UP)
+    wait_for_log(procs, first, ['the world runs'], UP)
     h.link(up=False)
     second = procs.start(h.operator_cmd(tactile_arm_cmd() + ['run', 'arm_driver']),
                          name='second')
-    _wait_for_line(procs, second, 'the world runs', UP)     # alone at its start check
+    wait_for_log(procs, second, ['the world runs'], UP)     # alone at its start check
     time.sleep(1.0)
     assert second.poll() is None and first.poll() is None
     restored = time.time()
